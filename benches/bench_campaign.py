@@ -14,7 +14,9 @@ printed in seeds per minute on this machine:
   by partitioned FFT, identical modules convolved together;
 - Rust state-space: ``[solver] radiation = "state-space"`` at its default
   tolerance (connector loads within 1% RMS of the convolution);
-each single seed on one thread and batched (``--seeds`` seeds on all cores).
+each single seed on one thread and batched (``--seeds`` seeds on all cores);
+and the fast exact campaign of the paper's case with its impact, whose seeds
+give both cases (waves, waves+impact) from one run by superposition.
 
     python benches/bench_campaign.py [--measure 600] [--seeds 8]
 """
@@ -57,19 +59,15 @@ def campaign_rate(
     the best of ``repeats`` full runs minus the best of as many runs of 1,300
     steps (set-up and start-up), over the steps in between."""
     arguments = campaign.arguments(list(range(seeds)))
-    model = {k: v for k, v in campaign.model.items() if v is not None}
+    schedule = dict(campaign.schedule(), discard=0)
 
     def best(n_steps: int) -> float:
         times = []
         for _ in range(repeats):
             start = time.perf_counter()
             _core.run_campaign(
-                **model,
+                **{**schedule, "n_steps": n_steps},
                 **arguments,
-                dt=campaign.dt,
-                n_steps=n_steps,
-                ramp=campaign.ramp,
-                discard=0,
                 threads=threads,
                 **options,
             )
@@ -87,7 +85,7 @@ def reference_rate(scenario: Scenario, duration: float) -> float:
     def run(length: float) -> float:
         scenario.time["duration"] = length
         structure = scenario.structure()
-        campaign = _Campaign(scenario, length, with_impacts=False)
+        campaign = _Campaign(scenario, length)
         t = np.arange(campaign.n_steps) * campaign.dt
         start = time.perf_counter()
         force = wave_force(structure, scenario, t)[:, structure.free]
@@ -106,11 +104,12 @@ def reference_rate(scenario: Scenario, duration: float) -> float:
     return (long - short) / round(duration / scenario.time["dt"])
 
 
-def paper_case(memory: float) -> Scenario:
-    """examples/paper.toml at 0 deg, waves only, with ``memory`` s of radiation memory."""
-    scenario = Scenario.from_toml(PAPER).with_heading(0.0).without_impacts()
+def paper_case(memory: float, impacts: bool = False) -> Scenario:
+    """examples/paper.toml at 0 deg, with ``memory`` s of radiation memory, waves
+    only unless ``impacts``."""
+    scenario = Scenario.from_toml(PAPER).with_heading(0.0)
     scenario.solver["memory"] = memory
-    return scenario
+    return scenario if impacts else scenario.without_impacts()
 
 
 def main() -> None:
@@ -126,7 +125,7 @@ def main() -> None:
     warnings.simplefilter("ignore", UserWarning)  # sea components above the database's range
 
     scenario = paper_case(args.memory)
-    campaign = _Campaign(scenario, args.measure, with_impacts=False)
+    campaign = _Campaign(scenario, args.measure)
     steps = round(STORM / campaign.dt) + 1
     cores = os.cpu_count() or 1
     print("machine")
@@ -151,7 +150,7 @@ def main() -> None:
     ]
     fitted = paper_case(args.memory)
     fitted.solver["radiation"] = "state-space"
-    ss_campaign = _Campaign(fitted, args.measure, with_impacts=False)
+    ss_campaign = _Campaign(fitted, args.measure)
     fit = ss_campaign.fit
     variants.append((f"Rust state-space ({fit.states} states)", {}))
     for label, options in variants:
@@ -165,6 +164,13 @@ def main() -> None:
                 campaign_rate(case, args.seeds, cores, args.repeats, **options),
             )
         )
+    both = _Campaign(paper_case(args.memory, impacts=True), args.measure)
+    rows.append(
+        (
+            f"Rust fast exact, waves and waves+impact, {args.seeds} seeds, {cores} threads",
+            campaign_rate(both, args.seeds, cores, args.repeats),
+        )
+    )
     base = rows[0][1]
     print(f"{'variant':<52} {'us/step/seed':>13} {'3-h seeds/min':>14} {'x reference':>12}")
     for label, seconds in rows:

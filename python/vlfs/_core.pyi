@@ -39,6 +39,7 @@ def solve_cummins(
 ) -> _Record: ...
 
 class _Campaign(TypedDict):
+    # (n_cases, n_seeds, n_outputs): case 1, with `offset_output`, has it added.
     max: npt.NDArray[np.float64]
     min: npt.NDArray[np.float64]
     mean: npt.NDArray[np.float64]
@@ -68,6 +69,8 @@ def run_campaign(
     discard: int = 0,
     extra_start: int = 0,
     extra_force: npt.NDArray[np.float64] | None = None,
+    offset_start: int = 0,
+    offset_output: npt.NDArray[np.float64] | None = None,
     threads: int = 1,
     record: list[bool] = ...,
     progress: Callable[[int], object] | None = None,

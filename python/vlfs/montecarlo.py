@@ -8,6 +8,13 @@ be extended with more seeds later. Each seed's connector loads are reduced in
 Rust to max, min, mean and standard deviation over the record after the
 start-up ramp; only the seeds in ``histories`` keep their time series.
 
+The model is linear, so a seed's loads with the impacts are its loads in the
+waves alone plus the impacts' response, which is the same for every seed: the
+campaign steps each seed once, in the waves, and takes the statistics of both
+cases, adding the impacts' response (computed once, by the same engine, with
+the waves still) for the "waves+impact" case. The two agree with a run that
+has the impact in its force to round-off.
+
 Seeds run in chunks of ``batch``; with ``store`` (a folder) each finished
 chunk is written there atomically, and a campaign started again with the same
 arguments reuses the finished chunks and runs the rest. With a Dask
@@ -41,7 +48,7 @@ LONG_RECORD = 1800.0
 PASSIVITY_WARNING = -1e-3
 #: With ``peaks``: the largest cycle peaks (seed, output, rank) and cycle counts (seed, output).
 PEAK_RESULTS = ("peaks", "cycles")
-CHUNK_FORMAT = "vlfs-campaign-chunk-1"
+CHUNK_FORMAT = "vlfs-campaign-chunk-2"
 
 
 def seed_sequence(base: int, index: int) -> np.random.SeedSequence:
@@ -97,25 +104,68 @@ def _digest(arguments: dict[str, Any], previous: str = "") -> str:
 
 
 class _Campaign:
-    """Everything the chunks of one case share."""
+    """Everything the chunks of one campaign share: the model in the waves and,
+    with impacts, the impacts' output response from its first sample on."""
 
-    def __init__(self, scenario: Scenario, duration: float, with_impacts: bool) -> None:
-        self.scenario = scenario if with_impacts else scenario.without_impacts()
-        self.structure = self.scenario.structure()
+    def __init__(self, scenario: Scenario, duration: float) -> None:
+        self.scenario = scenario
+        self.structure = scenario.structure()
         self.dt = scenario.time["dt"]
         self.n_steps = round(duration / self.dt) + 1
         self.ramp = float(scenario.time.get("ramp", 0.0))
         self.discard = min(int(np.ceil(self.ramp / self.dt)), self.n_steps - 1)
-        self.model = model_arrays(self.structure, self.scenario)
+        self.model = model_arrays(self.structure, scenario)
         self.model["rho_inf"] = resolve_rho_inf(self.model["scheme"], self.model["rho_inf"])
-        self.fit = radiation_fit(self.scenario, self.model["kernel"])
+        self.fit = radiation_fit(scenario, self.model["kernel"])
         if self.fit is not None:
             self.model.update(
                 state_space_a=self.fit.a, state_space_b=self.fit.b, state_space_c=self.fit.c
             )
-        self.extra_start, self.extra_force = _impact_window(
-            self.structure, self.scenario, self.n_steps, self.dt
+        self.cases = ["waves", "waves+impact"] if scenario.impacts else ["waves"]
+        self.offset_start, self.offset = self._impact_response()
+
+    def schedule(self) -> dict[str, Any]:
+        """The engine's arguments shared by every seed."""
+        shared = dict(
+            self.model,
+            dt=self.dt,
+            n_steps=self.n_steps,
+            ramp=self.ramp,
+            discard=self.discard,
+            offset_start=self.offset_start,
+            offset_output=self.offset,
         )
+        return {k: v for k, v in shared.items() if v is not None}
+
+    def _impact_response(self) -> tuple[int, np.ndarray | None]:
+        """First sample and the connector outputs (m, n_outputs) from there on of
+        the impacts alone, by the campaign's engine; ``(0, None)`` without impacts."""
+        if not self.scenario.impacts:
+            return 0, None
+        n_out = 3 * len(self.structure.connectors)
+        start, force = _impact_window(self.structure, self.scenario, self.n_steps, self.dt)
+        if force is None:  # impacts that never push
+            return 0, np.zeros((1, n_out))
+        n = force.shape[1]
+        model = {k: v for k, v in self.model.items() if v is not None}
+        still = _core.run_campaign(
+            **model,
+            dt=self.dt,
+            omega=np.zeros((1, 1)),
+            amplitude_real=np.zeros((1, 1, n)),
+            amplitude_imag=np.zeros((1, 1, n)),
+            n_steps=self.n_steps,
+            extra_start=start,
+            extra_force=force,
+            record=[True],
+        )
+        return start, np.ascontiguousarray(still["histories"][0][start:])
+
+    def with_impacts(self, history: np.ndarray) -> np.ndarray:
+        """A seed's recorded waves-only outputs (n_steps, n_outputs) plus the impacts'."""
+        shifted = history.copy()
+        shifted[self.offset_start :] += self.offset
+        return shifted
 
     def arguments(self, indices: Sequence[int]) -> dict[str, Any]:
         with warnings.catch_warnings(record=True) as caught:
@@ -161,9 +211,12 @@ def _run_chunk(
 def _write_chunk(
     path: Path, values: dict[str, Any], indices: Sequence[int], fingerprint: str
 ) -> None:
-    dims = {"peaks": ("seed", "output", "rank")}
+    dims = {"peaks": ("case", "seed", "output", "rank")}
     data = xr.Dataset(
-        {name: (dims.get(name, ("seed", "output")), values[name]) for name in _results(values)},
+        {
+            name: (dims.get(name, ("case", "seed", "output")), values[name])
+            for name in _results(values)
+        },
         coords={"seed": list(indices)},
         attrs={"format": CHUNK_FORMAT, "fingerprint": fingerprint},
     )
@@ -305,87 +358,76 @@ def montecarlo(
     if store_path is not None:
         store_path.mkdir(parents=True, exist_ok=True)
 
-    cases = ["waves", "waves+impact"] if scenario.impacts else ["waves"]
+    campaign = _Campaign(scenario, duration)
+    cases = campaign.cases
     chunks = [indices[k : k + batch] for k in range(0, len(indices), batch)]
+    shared = dict(campaign.schedule(), peaks=int(peaks))
+    shared_digest = _digest(shared, __version__)
+    pieces: dict[int, dict[str, np.ndarray]] = {}
+    recorded: dict[tuple[str, int], np.ndarray] = {}
     bar = tqdm(
-        total=len(indices) * len(cases),
+        total=len(indices),
         unit="seed",
         disable=None if progress is None else not progress,
         desc="seeds",
     )
-    results: dict[str, dict[str, np.ndarray]] = {}
-    recorded: dict[tuple[str, int], np.ndarray] = {}
     try:
-        for case in cases:
-            campaign = _Campaign(scenario, duration, with_impacts=(case != "waves"))
-            shared = dict(
-                campaign.model,
-                dt=campaign.dt,
-                n_steps=campaign.n_steps,
-                ramp=campaign.ramp,
-                discard=campaign.discard,
-                extra_start=campaign.extra_start,
-                extra_force=campaign.extra_force,
-                peaks=int(peaks),
+        todo = []
+        for number, chunk in enumerate(chunks):
+            arguments = campaign.arguments(chunk)
+            fingerprint = _digest(arguments, shared_digest)
+            path = (
+                None
+                if store_path is None
+                else store_path / f"seeds-{chunk[0]:07d}-{chunk[-1]:07d}.nc"
             )
-            shared = {k: v for k, v in shared.items() if v is not None}
-            shared_digest = _digest(shared, __version__)
-            pieces: dict[int, dict[str, np.ndarray]] = {}
-            todo = []
-            for number, chunk in enumerate(chunks):
-                arguments = campaign.arguments(chunk)
-                fingerprint = _digest(arguments, shared_digest)
-                path = (
-                    None
-                    if store_path is None
-                    else (
-                        store_path / f"{case.replace('+', '_')}-{chunk[0]:07d}-{chunk[-1]:07d}.nc"
-                    )
-                )
-                if path is not None and path.exists() and not (keep & set(chunk)):
-                    pieces[number] = _read_chunk(path, chunk, fingerprint)
-                    bar.update(len(chunk))
-                else:
-                    todo.append((number, chunk, path, arguments, fingerprint))
-
-            def finish(number, chunk, path, fingerprint, values, case=case, pieces=pieces):
-                pieces[number] = {name: values[name] for name in names}
-                for seed_position, history in values["histories"].items():
-                    recorded[(case, chunk[int(seed_position)])] = history
-                if path is not None:
-                    _write_chunk(path, values, chunk, fingerprint)
-
-            if client is None:
-                for number, chunk, path, arguments, fingerprint in todo:
-                    values = _run_chunk(
-                        shared, arguments, threads, [i in keep for i in chunk], progress=bar.update
-                    )
-                    finish(number, chunk, path, fingerprint, values)
+            if path is not None and path.exists() and not (keep & set(chunk)):
+                pieces[number] = _read_chunk(path, chunk, fingerprint)
+                bar.update(len(chunk))
             else:
-                from dask.distributed import as_completed
+                todo.append((number, chunk, path, arguments, fingerprint))
 
-                shared_future = client.scatter(shared, broadcast=True)
-                futures = {
-                    client.submit(
-                        _run_chunk,
-                        shared_future,
-                        arguments,
-                        1,
-                        [i in keep for i in chunk],
-                        pure=False,
-                    ): (number, chunk, path, fingerprint)
-                    for number, chunk, path, arguments, fingerprint in todo
-                }
-                for future in as_completed(futures):
-                    number, chunk, path, fingerprint = futures[future]
-                    finish(number, chunk, path, fingerprint, future.result())
-                    bar.update(len(chunk))
-            results[case] = {
-                name: np.concatenate([pieces[k][name] for k in range(len(chunks))])
-                for name in names
+        def finish(number, chunk, path, fingerprint, values):
+            pieces[number] = {name: values[name] for name in names}
+            for seed_position, history in values["histories"].items():
+                seed = chunk[int(seed_position)]
+                recorded[("waves", seed)] = history
+                if campaign.offset is not None:
+                    recorded[("waves+impact", seed)] = campaign.with_impacts(history)
+            if path is not None:
+                _write_chunk(path, values, chunk, fingerprint)
+
+        if client is None:
+            for number, chunk, path, arguments, fingerprint in todo:
+                values = _run_chunk(
+                    shared, arguments, threads, [i in keep for i in chunk], progress=bar.update
+                )
+                finish(number, chunk, path, fingerprint, values)
+        else:
+            from dask.distributed import as_completed
+
+            shared_future = client.scatter(shared, broadcast=True)
+            futures = {
+                client.submit(
+                    _run_chunk,
+                    shared_future,
+                    arguments,
+                    1,
+                    [i in keep for i in chunk],
+                    pure=False,
+                ): (number, chunk, path, fingerprint)
+                for number, chunk, path, arguments, fingerprint in todo
             }
+            for future in as_completed(futures):
+                number, chunk, path, fingerprint = futures[future]
+                finish(number, chunk, path, fingerprint, future.result())
+                bar.update(len(chunk))
     finally:
         bar.close()
+    results = {
+        name: np.concatenate([pieces[k][name] for k in range(len(chunks))], axis=1)
+        for name in names
+    }
 
     structure = campaign.structure
     n_conn = len(structure.connectors)
@@ -394,9 +436,7 @@ def montecarlo(
         {
             name: (
                 dims,
-                np.stack([results[c][name] for c in cases]).reshape(
-                    len(cases), len(indices), n_conn, 3
-                ),
+                results[name].reshape(len(cases), len(indices), n_conn, 3),
                 {"units": "N"},
             )
             for name in STATISTICS
@@ -423,13 +463,13 @@ def montecarlo(
     if peaks:
         shape = (len(cases), len(indices), n_conn, 3)
         data["peaks"] = xr.DataArray(
-            np.stack([results[c]["peaks"] for c in cases]).reshape(*shape, peaks),
+            results["peaks"].reshape(*shape, peaks),
             dims=(*dims, "rank"),
             coords={"rank": np.arange(1, peaks + 1)},
             attrs={"units": "N", "definition": "largest maxima between zero up-crossings"},
         )
         data["cycles"] = xr.DataArray(
-            np.stack([results[c]["cycles"] for c in cases]).reshape(shape),
+            results["cycles"].reshape(shape),
             dims=dims,
             attrs={"definition": "complete zero up-crossing cycles in the record"},
         )

@@ -4,7 +4,12 @@
 //! A seed's wave force is a sum of harmonic components evaluated inside the
 //! stepper, `F(t) = r(t) sum_j Re{c_j exp(i w_j t)}` (`c_j` complex per DOF,
 //! `r` a cosine start-up ramp), plus an optional deterministic force window
-//! shared by all seeds (impacts). Nothing per step is stored unless asked.
+//! shared by all seeds. Nothing per step is stored unless asked.
+//!
+//! The model is linear, so the response to the waves plus a deterministic load
+//! (an impact) is the waves' response plus the load's: given that load's output
+//! history once ([`Schedule::offset`]), each seed also gets the statistics of
+//! its outputs with the offset added, at the cost of the statistics alone.
 //!
 //! Each seed runs on one thread from start to end with no arithmetic shared
 //! with other seeds, so its result is bitwise the same whatever the number of
@@ -40,12 +45,24 @@ pub struct Schedule<'a> {
     pub discard: usize,
     /// A force added to every seed from sample `start` on, row-major `(m, n)`.
     pub extra: Option<(usize, ArrayView<'a>)>,
+    /// Outputs added from sample `start` on, row-major `(m, n_outputs)`, for a
+    /// second set of statistics (the response to a deterministic load).
+    pub offset: Option<(usize, ArrayView<'a>)>,
     /// How many of the largest cycle peaks of each output to keep (0: none).
     pub peaks: usize,
 }
 
-/// A seed's statistics and (when recorded) its output history, or why it stopped.
-pub type SeedOutcome = Result<(Statistics, Vec<f64>)>;
+/// What one seed gives: the statistics of its outputs, then (with an offset)
+/// those of its outputs plus the offset; and, when recorded, its output history
+/// (row-major `(n_steps, n_outputs)`, without the offset).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SeedRun {
+    pub statistics: Vec<Statistics>,
+    pub history: Vec<f64>,
+}
+
+/// A seed's run, or why it stopped.
+pub type SeedOutcome = Result<SeedRun>;
 
 /// Statistics of each output over a seed's record (after `discard`).
 #[derive(Debug, Clone, PartialEq)]
@@ -229,6 +246,10 @@ pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'
     if let Some((_, force)) = schedule.extra {
         force.check("extra_force", &[None, Some(n)], &format!("(m, {n})"))?;
     }
+    if let Some((_, offset)) = schedule.offset {
+        let n_out = model.n_outputs;
+        offset.check("offset", &[None, Some(n_out)], &format!("(m, {n_out})"))?;
+    }
     let n_c = harmonics.omega.len();
     let omega_shape = [n_c];
     ArrayView::new(harmonics.omega, &omega_shape).check(
@@ -254,8 +275,8 @@ pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'
     Ok(())
 }
 
-/// Runs one seed; returns its statistics and, with `record`, its output history
-/// (row-major `(n_steps, n_outputs)`). `cancel` is polled every 1024 steps.
+/// Runs one seed (with `record`, keeping its output history). `cancel` is
+/// polled every 1024 steps.
 pub fn run_seed(
     model: &Model<'_>,
     schedule: &Schedule<'_>,
@@ -301,8 +322,9 @@ pub fn run_seed(
     let zeros = vec![0.0; n];
     let mut stepper = Stepper::new(&model.system(), model.scheme, &zeros, &zeros, &force)?;
     let mut stats = Running::new(n_out, schedule.peaks);
+    let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
     let mut history = Vec::with_capacity(if record { schedule.n_steps * n_out } else { 0 });
-    let mut y = vec![0.0; n_out];
+    let (mut y, mut shifted) = (vec![0.0; n_out], vec![0.0; n_out]);
     for step in 0..schedule.n_steps {
         if step > 0 {
             force_at(step, &mut force);
@@ -313,6 +335,15 @@ pub fn run_seed(
         }
         if step >= schedule.discard {
             stats.add(&y);
+            if let (Some(running), Some((start, offset))) = (&mut offset_stats, schedule.offset) {
+                let row = step.checked_sub(start).filter(|&r| r < offset.shape[0]);
+                shifted.copy_from_slice(&y);
+                if let Some(r) = row {
+                    let added = &offset.data[r * n_out..(r + 1) * n_out];
+                    shifted.iter_mut().zip(added).for_each(|(s, a)| *s += a);
+                }
+                running.add(&shifted);
+            }
         }
         if record {
             history.extend_from_slice(&y);
@@ -321,7 +352,14 @@ pub fn run_seed(
             return Err(Error::Cancelled);
         }
     }
-    Ok((stats.finish(), history))
+    let statistics = std::iter::once(stats)
+        .chain(offset_stats)
+        .map(Running::finish)
+        .collect();
+    Ok(SeedRun {
+        statistics,
+        history,
+    })
 }
 
 /// Runs every seed on `threads` threads (at least one); `done` counts finished

@@ -69,9 +69,12 @@ fn a_seed_matches_the_same_force_sampled_and_its_statistics_are_right() {
         ramp: 10.0,
         discard: 300,
         extra: None,
+        offset: None,
         peaks: 0,
     };
-    let (stats, history) = run_seed(&model, &schedule, &h, true, &AtomicBool::new(false)).unwrap();
+    let run = run_seed(&model, &schedule, &h, true, &AtomicBool::new(false)).unwrap();
+    let (stats, history) = (&run.statistics[0], &run.history);
+    assert_eq!(run.statistics.len(), 1);
 
     // The same force, sampled, through a plain simulation.
     let mut force = vec![0.0; n_steps * N];
@@ -153,6 +156,7 @@ fn seeds_are_bitwise_the_same_whatever_the_threads() {
         ramp: 5.0,
         discard: 0,
         extra: None,
+        offset: None,
         peaks: 0,
     };
     let run = |threads: usize, which: &[Harmonics]| {
@@ -167,7 +171,7 @@ fn seeds_are_bitwise_the_same_whatever_the_threads() {
             &done,
         );
         assert_eq!(done.into_inner(), which.len());
-        out.into_iter().map(|r| r.unwrap().0).collect::<Vec<_>>()
+        out.into_iter().map(|r| r.unwrap()).collect::<Vec<_>>()
     };
     let one = run(1, &seeds);
     let three = run(3, &seeds);
@@ -197,6 +201,7 @@ fn a_cancelled_campaign_returns_cancelled_seeds() {
         ramp: 0.0,
         discard: 0,
         extra: None,
+        offset: None,
         peaks: 0,
     };
     let out = run_seeds(
@@ -234,6 +239,7 @@ fn a_campaign_cancelled_mid_run_stops_within_a_chunk_of_steps() {
         ramp: 0.0,
         discard: 0,
         extra: None,
+        offset: None,
         peaks: 0,
     };
     let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
@@ -254,4 +260,74 @@ fn a_campaign_cancelled_mid_run_stops_within_a_chunk_of_steps() {
         );
     }
     assert_eq!(done.load(std::sync::atomic::Ordering::Relaxed), 4);
+}
+
+#[test]
+fn the_offset_statistics_are_those_of_the_run_with_the_load_itself() {
+    // Superposition: a seed plus a load's separately computed output history
+    // gives the statistics of the seed run with that load in its force.
+    let (dt, lags, n_steps) = (0.05, 101, 3000);
+    let k = kernel(lags, dt);
+    let ks = [lags, N, N];
+    let model = Model::new(&model_inputs(&k, &ks, dt)).unwrap();
+    let (omega, real, imag) = harmonics(4);
+    let waves = Harmonics {
+        omega: &omega,
+        real: &real,
+        imag: &imag,
+    };
+    let (start, rows) = (700, 60);
+    let pulse: Vec<f64> = (0..rows * N).map(|i| [0.0, 20.0, -8.0][i % N]).collect();
+    let pulse_shape = [rows, N];
+    let with_pulse = Schedule {
+        n_steps,
+        ramp: 10.0,
+        discard: 300,
+        extra: Some((start, ArrayView::new(&pulse, &pulse_shape))),
+        offset: None,
+        peaks: 3,
+    };
+    let cancel = AtomicBool::new(false);
+    let direct = run_seed(&model, &with_pulse, &waves, false, &cancel).unwrap();
+
+    let still = Harmonics {
+        omega: &[0.0],
+        real: &[0.0; N],
+        imag: &[0.0; N],
+    };
+    let alone = run_seed(&model, &with_pulse, &still, true, &cancel).unwrap();
+    let response = &alone.history[start * 2..];
+    let response_shape = [n_steps - start, 2];
+    let superposed = Schedule {
+        extra: None,
+        offset: Some((start, ArrayView::new(response, &response_shape))),
+        ..with_pulse
+    };
+    let both = run_seed(&model, &superposed, &waves, false, &cancel).unwrap();
+    assert_eq!(both.statistics.len(), 2);
+    let (want, got) = (&direct.statistics[0], &both.statistics[1]);
+    let scale = want
+        .max
+        .iter()
+        .chain(&want.min)
+        .fold(0.0f64, |m, y| m.max(y.abs()));
+    for (a, b) in [
+        (&want.max, &got.max),
+        (&want.min, &got.min),
+        (&want.mean, &got.mean),
+        (&want.std, &got.std),
+    ] {
+        for (a, b) in a.iter().zip(b) {
+            assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
+        }
+    }
+    assert_eq!(want.cycles, got.cycles);
+    // The first set is the waves alone: the pulse is not in it.
+    let waves_only = &both.statistics[0];
+    let moved = (0..2).map(|k| {
+        (waves_only.max[k] - want.max[k])
+            .abs()
+            .max((waves_only.min[k] - want.min[k]).abs())
+    });
+    assert!(moved.fold(0.0f64, f64::max) > 1e-2 * scale);
 }

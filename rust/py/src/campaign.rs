@@ -17,12 +17,14 @@ use crate::solve::scheme_from;
 
 /// Steps every seed of `omega` (n_seeds, n_c) with complex amplitudes
 /// `amplitude_real` + i `amplitude_imag` (n_seeds, n_c, n) and returns the
-/// statistics of the outputs (see `vlfs.montecarlo`, which documents it).
+/// statistics of the outputs, (n_cases, n_seeds, n_outputs): case 0 the outputs,
+/// case 1 (with `offset_output`, (m, n_outputs) from sample `offset_start`) the
+/// outputs plus the offset (see `vlfs.montecarlo`, which documents it).
 #[pyfunction]
 #[pyo3(signature = (mass, stiffness, dt, omega, amplitude_real, amplitude_imag, n_steps, *,
     damping=None, kernel=None, output_displacement=None, output_velocity=None,
     scheme="newmark", beta=0.25, gamma=0.5, rho_inf=0.8, ramp=0.0, discard=0,
-    extra_start=0, extra_force=None, threads=1, record=Vec::new(), progress=None, memory_block=0, state_space_a=None, state_space_b=None,
+    extra_start=0, extra_force=None, offset_start=0, offset_output=None, threads=1, record=Vec::new(), progress=None, memory_block=0, state_space_a=None, state_space_b=None,
     state_space_c=None, peaks=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_campaign<'py>(
@@ -46,6 +48,8 @@ pub fn run_campaign<'py>(
     discard: usize,
     extra_start: usize,
     extra_force: Option<&Bound<'py, PyAny>>,
+    offset_start: usize,
+    offset_output: Option<&Bound<'py, PyAny>>,
     threads: usize,
     record: Vec<bool>,
     progress: Option<&Bound<'py, PyAny>>,
@@ -72,6 +76,7 @@ pub fn run_campaign<'py>(
     let real = array(py, "amplitude_real", amplitude_real)?;
     let imag = array(py, "amplitude_imag", amplitude_imag)?;
     let extra_force = optional(py, "extra_force", extra_force)?;
+    let offset_output = optional(py, "offset_output", offset_output)?;
     let inputs = arrays.inputs(dt, scheme, memory_block);
     let model = Model::new(&inputs).map_err(|e| core_error(py, e, None))?;
     let n = model.n;
@@ -100,6 +105,7 @@ pub fn run_campaign<'py>(
         ramp,
         discard,
         extra: extra_force.as_ref().map(|f| (extra_start, view(f))),
+        offset: offset_output.as_ref().map(|o| (offset_start, view(o))),
         peaks,
     };
 
@@ -137,14 +143,16 @@ pub fn run_campaign<'py>(
     }
     let outcomes = outcomes.map_err(|_| input_error(py, "a campaign thread panicked".into()))?;
 
-    let n_out = model.n_outputs;
-    let mut columns = [vec![], vec![], vec![], vec![]];
-    // Kept peaks, NaN where an output had fewer cycles, and the cycle counts.
-    let (mut kept, mut cycles) = (Vec::new(), Vec::new());
+    let (n_out, n_cases) = (model.n_outputs, 1 + usize::from(schedule.offset.is_some()));
+    // Case by case, seed after seed: max, min, mean, std, the kept peaks (NaN
+    // where an output had fewer cycles) and the cycle counts.
+    let mut columns = vec![vec![Vec::new(); 4]; n_cases];
+    let mut kept = vec![Vec::new(); n_cases];
+    let mut cycles = vec![Vec::new(); n_cases];
     let histories = PyDict::new(py);
     for (s, outcome) in outcomes.into_iter().enumerate() {
-        let (stats, history) = match outcome {
-            Ok(ok) => ok,
+        let run = match outcome {
+            Ok(run) => run,
             Err(Error::Cancelled) => {
                 return Err(input_error(py, format!("seed {s} was cancelled")));
             }
@@ -153,39 +161,42 @@ pub fn run_campaign<'py>(
                 return Err(described_error(py, err, message, None));
             }
         };
-        for output in &stats.peaks {
-            kept.extend(output.iter().copied());
-            kept.extend(std::iter::repeat_n(f64::NAN, peaks - output.len()));
+        for (case, stats) in run.statistics.into_iter().enumerate() {
+            for output in &stats.peaks {
+                kept[case].extend(output.iter().copied());
+                kept[case].extend(std::iter::repeat_n(f64::NAN, peaks - output.len()));
+            }
+            cycles[case].extend(stats.cycles.iter().map(|&c| c as i64));
+            for (column, values) in columns[case]
+                .iter_mut()
+                .zip([stats.max, stats.min, stats.mean, stats.std])
+            {
+                column.extend(values);
+            }
         }
-        cycles.extend(stats.cycles.iter().map(|&c| c as i64));
-        for (column, values) in columns
-            .iter_mut()
-            .zip([stats.max, stats.min, stats.mean, stats.std])
-        {
-            column.extend(values);
-        }
-        if !history.is_empty() {
+        if !run.history.is_empty() {
             histories.set_item(
                 s,
-                PyArray1::from_vec(py, history).reshape([n_steps, n_out])?,
+                PyArray1::from_vec(py, run.history).reshape([n_steps, n_out])?,
             )?;
         }
     }
     let out = PyDict::new(py);
-    for (name, column) in ["max", "min", "mean", "std"].into_iter().zip(columns) {
+    for (k, name) in ["max", "min", "mean", "std"].into_iter().enumerate() {
+        let column: Vec<f64> = columns.iter().flat_map(|case| case[k].clone()).collect();
         out.set_item(
             name,
-            PyArray1::from_vec(py, column).reshape([n_seeds, n_out])?,
+            PyArray1::from_vec(py, column).reshape([n_cases, n_seeds, n_out])?,
         )?;
     }
     if peaks > 0 {
         out.set_item(
             "peaks",
-            PyArray1::from_vec(py, kept).reshape([n_seeds, n_out, peaks])?,
+            PyArray1::from_vec(py, kept.concat()).reshape([n_cases, n_seeds, n_out, peaks])?,
         )?;
         out.set_item(
             "cycles",
-            PyArray1::from_vec(py, cycles).reshape([n_seeds, n_out])?,
+            PyArray1::from_vec(py, cycles.concat()).reshape([n_cases, n_seeds, n_out])?,
         )?;
     }
     out.set_item("histories", histories)?;
