@@ -86,6 +86,16 @@ def test_the_chain_scenario_parses_with_its_variants():
             'memory = 40.0\nradiation = "state-space"\nstate_space_tolerance = 2.0',
             "[solver] state_space_tolerance must be < 1",
         ),
+        (
+            "memory = 40.0",
+            "memory = 40.0\nstate_space_passive = false",
+            '[solver] state_space_passive applies to radiation = "state-space"',
+        ),
+        (
+            "memory = 40.0",
+            'memory = 40.0\nradiation = "state-space"\nstate_space_passive = 1',
+            "[solver] state_space_passive",
+        ),
     ],
 )
 def test_bad_keys_are_named(old, new, message):

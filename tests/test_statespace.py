@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -109,7 +110,9 @@ def test_paper_connector_loads_with_state_space_radiation_are_within_one_percent
     fitted = simulate(paper(heading, "state-space", impacts))
     assert exact.attrs["radiation"] == "convolution"
     assert fitted.attrs["radiation"] == "state-space"
-    assert fitted.attrs["state_space_error"] <= DEFAULT_STATE_SPACE_TOLERANCE
+    # the passivity correction may move the fit off the (non-passive) truncated kernel
+    error, correction = fitted.attrs["state_space_error"], fitted.attrs["state_space_correction"]
+    assert error <= DEFAULT_STATE_SPACE_TOLERANCE + correction
     relative = rms_difference(exact.connector_force.values, fitted.connector_force.values)
     assert np.count_nonzero(np.isfinite(relative)) >= (24 if impacts or heading else 16)
     assert np.nanmax(relative) < 0.01, relative
@@ -124,7 +127,7 @@ def test_the_paper_module_fit_is_modal_with_its_orders_per_entry():
     scenario = paper(0.0, "state-space")
     kernel = model_arrays(scenario.structure(), scenario)["kernel"]
     fit = radiation_fit(scenario, kernel)
-    assert fit is not None and fit.error <= DEFAULT_STATE_SPACE_TOLERANCE
+    assert fit is not None and fit.error <= DEFAULT_STATE_SPACE_TOLERANCE + fit.correction
     assert sum(fit.orders) == fit.states and len(fit.blocks) == len(fit.orders)
     # five identical uncoupled modules: the same blocks for each, none across modules
     per_module = fit.states // 5
@@ -145,6 +148,60 @@ def test_the_paper_module_fit_is_modal_with_its_orders_per_entry():
     assert np.all(np.count_nonzero(fit.c, axis=0) <= 1)
     # the Markov parameters reproduce the kernel to about the frequency tolerance
     assert fit.kernel_error < 5 * DEFAULT_STATE_SPACE_TOLERANCE
+
+
+def memory_damping(fit, kernel: np.ndarray, dt: float, states: int, points: int) -> np.ndarray:
+    """The engine's memory damping ``dt/2 K_0 + Re c (zI - a)^-1 b`` of the first
+    ``states`` states (one module, its DOFs the first 6) on ``points`` frequencies
+    from 0 to pi / dt, each DOF scaled by its largest damping: from ``a``, ``b``,
+    ``c`` alone, through the eigenvalues of ``a``."""
+    a, b, c = fit.a[:states, :states], fit.b[:states, :6], fit.c[:6, :states]
+    mu, v = np.linalg.eig(a)
+    left, right = c @ v, np.linalg.solve(v, b)
+    z = np.exp(1j * np.linspace(0.0, np.pi, points))
+    g = np.einsum("im,tm,mj->tij", left, 1.0 / (z[:, None] - mu[None, :]), right).real
+    p = 0.5 * dt * kernel[0, :6, :6] + g
+    p = 0.5 * (p + p.transpose(0, 2, 1))
+    size = np.sqrt(np.einsum("tii->ti", p).max(axis=0))
+    return p / np.outer(size, size)
+
+
+@pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
+def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
+    # The per-entry fit within 5e-3 of each entry's peak leaves the memory's damping
+    # negative at some frequencies (as is the truncated kernel's); the correction
+    # makes it positive semi-definite everywhere (checked on a grid 4x finer than
+    # the one it was enforced on) while moving no entry by more than 1% of its peak.
+    scenario = paper(0.0, "state-space")
+    kernel = model_arrays(scenario.structure(), scenario)["kernel"][:, :6, :6]
+    dt = scenario.time["dt"]
+    points = 4 * 16 * kernel.shape[0]
+    raw = fit_kernel(kernel, dt, passive=False)
+    passive = fit_kernel(kernel, dt)
+    assert raw.correction == 0.0 and 0.0 < passive.correction < 0.01
+    assert passive.states == raw.states
+    lowest_raw = np.linalg.eigvalsh(memory_damping(raw, kernel, dt, raw.states, points))[:, 0]
+    lowest = np.linalg.eigvalsh(memory_damping(passive, kernel, dt, passive.states, points))[:, 0]
+    assert lowest_raw.min() < -1e-4
+    assert lowest.min() > -1e-9, lowest.min()
+
+
+@pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
+def test_a_three_hour_oblique_storm_with_state_space_radiation_stays_stationary():
+    # Without the passivity correction a slow mode of the unmoored chain (0.08
+    # rad/s) grows in a 3-hour storm at 75 deg and C1's x load ends 25% up on its
+    # first hour; with it the loads keep their level (and the convolution's).
+    scenario = paper(75.0, "state-space", impacts=False)
+    hour = round(3600.0 / scenario.time["dt"])
+    growth = {}
+    for passive in (True, False):
+        case = copy.deepcopy(scenario)
+        case.solver["state_space_passive"] = passive
+        data = montecarlo(case, [0], duration=3 * 3600.0, histories=[0], progress=False)
+        load = data.connector_force.sel(history_seed=0, connector="C1").values
+        growth[passive] = load[-hour:].std(axis=0) / load[400:hour].std(axis=0) - 1
+    assert np.all(np.abs(growth[True]) < 0.03), growth[True]
+    assert np.max(growth[False]) > 0.1, growth[False]
 
 
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
@@ -247,7 +304,9 @@ def test_vlfs_fits_the_volturnus_kernel_closer_than_the_ss_and_as_compactly(volt
     lags = kernel.shape[0] - 1
     weights = np.full(lags, dt)
     weights[-1] *= 0.5
-    fit = fit_kernel(kernel, dt, tolerance=1e-2)
+    # the fit itself (the .ss is not made passive either): the correction would
+    # move it by up to 1.8% here, where the 60-s kernel is itself not passive
+    fit = fit_kernel(kernel, dt, tolerance=1e-2, passive=False)
     assert fit.error <= 1e-2
     ours = fit.markov(lags) / weights[:, None, None]
     for i in range(6):
@@ -264,5 +323,5 @@ def test_vlfs_fits_the_volturnus_kernel_closer_than_the_ss_and_as_compactly(volt
         )
     # at a tolerance of 10% (the .ss is 10-16% off the WAMIT response, see above),
     # vlfs's fit needs no more states than the .ss's 60
-    coarse = fit_kernel(kernel, dt, tolerance=0.1)
+    coarse = fit_kernel(kernel, dt, tolerance=0.1, passive=False)
     assert coarse.error <= 0.1 and coarse.states <= ss.a.shape[0]

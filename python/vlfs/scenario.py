@@ -193,6 +193,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
         "fold_memory_tail": (_boolean, False),
         "radiation": (_text(RADIATION_CHOICES), False),
         "state_space_tolerance": (_number(positive=True), False),
+        "state_space_passive": (_boolean, False),
     },
 }
 ARRAYS = ("module", "connector", "mooring", "impact")
@@ -349,11 +350,10 @@ class Scenario:
             raise InputError(
                 f"{src}: [solver] memory ({solver['memory']} s) must be at least [time] dt ({dt} s)"
             )
+        for key in ("state_space_tolerance", "state_space_passive"):
+            if key in solver and solver.get("radiation", "convolution") != "state-space":
+                raise InputError(f'{src}: [solver] {key} applies to radiation = "state-space"')
         if "state_space_tolerance" in solver:
-            if solver.get("radiation", "convolution") != "state-space":
-                raise InputError(
-                    f'{src}: [solver] state_space_tolerance applies to radiation = "state-space"'
-                )
             if not solver["state_space_tolerance"] < 1.0:
                 raise InputError(
                     f"{src}: [solver] state_space_tolerance must be < 1 (a relative error), "

@@ -89,15 +89,17 @@ _FITS: dict[bytes, StateSpace] = {}
 
 def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
     """The state-space fit of ``kernel`` (the engine's, on the free DOFs) when
-    ``[solver] radiation = "state-space"``, to ``state_space_tolerance``; else ``None``.
-    The last fits are kept, so the cases of a campaign fit once."""
+    ``[solver] radiation = "state-space"``, to ``state_space_tolerance``, made passive
+    unless ``state_space_passive = false``; else ``None``. The last fits are kept,
+    so the cases of a campaign fit once."""
     solver = scenario.solver
     if solver.get("radiation", "convolution") != "state-space":
         return None
     tolerance = solver.get("state_space_tolerance", DEFAULT_STATE_SPACE_TOLERANCE)
+    passive = bool(solver.get("state_space_passive", True))
     dt = scenario.time["dt"]
     key = hashlib.sha256(
-        kernel.tobytes() + np.array([dt, tolerance, *kernel.shape]).tobytes()
+        kernel.tobytes() + np.array([dt, tolerance, passive, *kernel.shape]).tobytes()
     ).digest()
     if key not in _FITS:
         if kernel.shape[0] < 8:
@@ -106,7 +108,7 @@ def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
                 f"of memory ({7 * dt:g} s), got {(kernel.shape[0] - 1) * dt:g} s"
             )
         try:
-            fit = fit_kernel(kernel, dt, tolerance=tolerance)
+            fit = fit_kernel(kernel, dt, tolerance=tolerance, passive=passive)
         except InputError as err:
             raise InputError(f"{scenario.source}: [solver] state_space_tolerance: {err}") from None
         if len(_FITS) >= 4:
@@ -125,7 +127,9 @@ def radiation_attributes(scenario: Scenario, fit: StateSpace | None) -> dict[str
             scenario.solver.get("state_space_tolerance", DEFAULT_STATE_SPACE_TOLERANCE)
         ),
         "state_space_states": fit.states,
+        "state_space_passive": int(bool(scenario.solver.get("state_space_passive", True))),
         "state_space_error": fit.error,
+        "state_space_correction": fit.correction,
         "state_space_kernel_error": fit.kernel_error,
     }
 

@@ -20,6 +20,11 @@ relative to ``sqrt(|G_ii|_max |G_jj|_max)``) is at most ``tolerance``; entries
 smaller than that are left out. The frequency response is what the loads see:
 a kernel error at one lag matters only through it.
 
+The fitted entries' residues are then corrected, as little as they can be, so
+that the memory's damping is positive semi-definite at every frequency
+(:mod:`vlfs.hydro.passivity`); the per-entry tolerance alone does not give that,
+and a slow mode where it fails grows over a long record.
+
 Kernels longer than ``HANKEL_SIZE`` lags are decimated for the Hankel matrix (every
 ``r``-th lag; the poles are brought back to ``dt`` as ``r``-th roots) and the residues
 still fitted on every lag.
@@ -44,6 +49,7 @@ from scipy.linalg import block_diag, eigh, lstsq
 from scipy.sparse.linalg import eigsh
 
 from ..errors import InputError
+from . import passivity
 
 #: Longest coarse sequence whose Hankel matrix is diagonalised (longer kernels are decimated).
 HANKEL_SIZE = 1500
@@ -57,10 +63,13 @@ class StateSpace:
     """``a`` (q, q), ``b`` (q, n), ``c`` (n, q) with ``c a^(k-1) b ~ dt w_k K_k``.
 
     ``error`` is the largest relative frequency-response error of the fitted entries
-    (see the module's docstring); ``orders`` the states of each fitted entry (a run of
-    consecutive modes of ``a``), in order along ``a``'s diagonal, and ``blocks`` that
-    entry's ``(output DOF, input DOF)``: a symmetric off-diagonal entry appears twice,
-    ``(i, j)`` and ``(j, i)``, with the same modes. ``kernel_error`` is the
+    (see the module's docstring), after the passivity correction, whose own largest
+    relative change of an entry's response is ``correction`` (0 without one; where
+    the truncated kernel itself is not passive, a passive fit departs from it, and
+    a coarse fit needs a larger correction). ``orders`` the states of each fitted
+    entry (a run of consecutive modes of ``a``), in order along ``a``'s diagonal,
+    and ``blocks`` that entry's ``(output DOF, input DOF)``: a symmetric off-diagonal
+    entry appears twice, ``(i, j)`` and ``(j, i)``, with the same modes. ``kernel_error`` is the
     largest time-domain error ``|c a^(k-1) b / (dt w_k) - K_k|`` over the lags, relative
     to ``sqrt(|K_ii(0) K_jj(0)|)`` (it includes the convolution's cut at the memory
     length, which no stable low-order system follows exactly)."""
@@ -72,6 +81,7 @@ class StateSpace:
     orders: tuple[int, ...]
     blocks: tuple[tuple[int, int], ...] = ()
     kernel_error: float = float("nan")
+    correction: float = 0.0
 
     @property
     def states(self) -> int:
@@ -115,33 +125,11 @@ class _Entry:
 
     def markov(self, lags: int) -> np.ndarray:
         """``y_k``, k = 1 .. lags."""
-        return _basis(self.poles, lags) @ self.coefficients
+        return passivity.basis(self.poles, lags) @ self.coefficients
 
     def response(self, z: np.ndarray) -> np.ndarray:
         """``sum_k y_k z^-k`` of the realisation at the points ``z``."""
-        out = np.zeros(z.shape, dtype=complex)
-        k = 0
-        for p in self.poles:
-            if p.imag == 0:
-                out += self.coefficients[k] / (z - p.real)
-                k += 1
-            else:
-                c1, c2 = self.coefficients[k : k + 2]
-                out += 0.5 * ((c1 - 1j * c2) / (z - p) + (c1 + 1j * c2) / (z - np.conj(p)))
-                k += 2
-        return out
-
-
-def _basis(poles: np.ndarray, lags: int) -> np.ndarray:
-    """Columns ``Re p^k`` (and ``Im p^k`` for pairs), ``k = 0 .. lags - 1``."""
-    k = np.arange(lags)
-    columns = []
-    for p in poles:
-        powers = p**k
-        columns.append(powers.real)
-        if p.imag != 0:
-            columns.append(powers.imag)
-    return np.array(columns).T
+        return passivity.responses(self.poles, z) @ self.coefficients
 
 
 def _modal_poles(a: np.ndarray, step: int) -> np.ndarray | None:
@@ -180,10 +168,8 @@ def _fit_entry(
     index = np.add.outer(np.arange(m), np.arange(m))
     hankel = np.where(index < m, coarse[np.minimum(index, m - 1)], 0.0)
     top = float(np.max(np.abs(coarse))) or 1.0
-    # frequency grid fine enough for poles near the unit circle
-    n_fft = 1 << int(np.ceil(np.log2(max(16 * lags, 4096))))
-    target = np.fft.rfft(np.concatenate([[0.0], y]), n_fft)  # sum_k y_k e^{-i w k dt}
-    z = np.exp(2j * np.pi * np.arange(target.size) / n_fft)
+    z = _unit_circle(lags)
+    target = np.fft.rfft(np.concatenate([[0.0], y]), 2 * (z.size - 1))  # sum_k y_k z^-k
     best: tuple[_Entry, float] | None = None
     limit, wanted, q = min(max_order, m - 3), 40, 0
     while q < limit:
@@ -201,9 +187,9 @@ def _fit_entry(
             poles = _modal_poles(w[:-1].T @ w[1:], step)
             if poles is None:
                 continue
-            coefficients = lstsq(_basis(poles, lags), y, lapack_driver="gelsy", check_finite=False)[
-                0
-            ]
+            coefficients = lstsq(
+                passivity.basis(poles, lags), y, lapack_driver="gelsy", check_finite=False
+            )[0]
             entry = _Entry(poles, coefficients)
             error = float(np.max(np.abs(entry.response(z) - target)) / scale)
             if best is None or error < best[1]:
@@ -230,20 +216,34 @@ def _one_blas_thread() -> contextlib.AbstractContextManager:
     return threadpool_limits(limits=1, user_api="blas")
 
 
+def _unit_circle(lags: int) -> np.ndarray:
+    """``z = exp(i w dt)`` from w = 0 to pi / dt, fine enough for poles near the unit
+    circle of a ``lags``-long sequence (the frequencies of an FFT of 16 x its length)."""
+    n_fft = 1 << int(np.ceil(np.log2(max(16 * lags, 4096))))
+    return np.exp(2j * np.pi * np.arange(n_fft // 2 + 1) / n_fft)
+
+
 def _peak(y: np.ndarray) -> float:
     """Largest ``|sum_k y_k e^{-i w k dt}|`` over frequency."""
-    n_fft = 1 << int(np.ceil(np.log2(max(16 * y.size, 4096))))
+    n_fft = 2 * (_unit_circle(y.size).size - 1)
     return float(np.max(np.abs(np.fft.rfft(np.concatenate([[0.0], y]), n_fft))))
 
 
 def fit_kernel(
-    kernel: np.ndarray, dt: float, tolerance: float = DEFAULT_TOLERANCE, max_order: int = 200
+    kernel: np.ndarray,
+    dt: float,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_order: int = 200,
+    passive: bool = True,
 ) -> StateSpace:
     """State-space realisation of ``kernel`` (n_lags, n, n) in N s/m per s (and so on),
     sampled at ``dt`` (s) from t = 0, reproducing the truncated trapezoid convolution's
     ``dt w_k K_k`` (k = 1 .. n_lags - 1) to the relative frequency-response
     ``tolerance``, with at most ``max_order`` states per entry (see the module's docstring).
-    Identical entries (e.g. of identical modules) are fitted once."""
+    Identical entries (e.g. of identical modules) are fitted once. With ``passive``,
+    the residues are then corrected so that the memory's damping is positive
+    semi-definite at every frequency (:mod:`vlfs.hydro.passivity`): long records
+    then cannot grow from it; ``error`` is the fit's error after that correction."""
     kernel = np.asarray(kernel, dtype=float)
     if kernel.ndim != 3 or kernel.shape[1] != kernel.shape[2] or kernel.shape[0] < 8:
         raise InputError(f"kernel must be (n_lags >= 8, n, n), got {kernel.shape}")
@@ -260,8 +260,7 @@ def fit_kernel(
         np.abs(kernel) + np.abs(kernel.transpose(0, 2, 1))
     )
     cache: dict[bytes, tuple[_Entry, float]] = {}
-    parts, orders, blocks, errors = [], [], [], [0.0]
-    fitted = np.zeros_like(markov)
+    slots, scales, errors = [], [], [0.0]
     for i in range(n):
         for j in range(n):
             together = j != i and bool(np.all(symmetric[:, i, j]))
@@ -279,37 +278,44 @@ def fit_kernel(
                         cache[key] = _fit_entry(y, dt, scale, tolerance, max_order)
                 except InputError as err:
                     raise InputError(f"kernel entry ({i}, {j}): {err}") from None
-            entry, error = cache[key]
-            errors.append(error)
-            a, b, c = entry.blocks()
-            sequence = entry.markov(markov.shape[0])
-            for out, into in [(i, j), (j, i)] if together else [(i, j)]:
-                fitted[:, out, into] = sequence
-                full_b = np.zeros((a.shape[0], n))
-                full_c = np.zeros((n, a.shape[0]))
-                full_b[:, into], full_c[out] = b, c
-                parts.append((a, full_b, full_c))
-                orders.append(a.shape[0])
-                blocks.append((out, into))
+            entry = cache[key][0]
+            positions = ((i, j), (j, i)) if together else ((i, j),)
+            slots.append(passivity.Slot(entry.poles, entry.coefficients, positions))
+            scales.append(scale)
+    z = _unit_circle(markov.shape[0])
+    fits = slots
+    if passive and slots:
+        slots = passivity.enforce(slots, 0.5 * dt * kernel[0], markov.shape[0], z)
+    parts, orders, blocks, changes = [], [], [], [0.0]
+    fitted = np.zeros_like(markov)
+    for slot, fit, scale in zip(slots, fits, scales, strict=True):
+        entry = _Entry(slot.poles, slot.coefficients)
+        change = passivity.responses(slot.poles, z) @ (slot.coefficients - fit.coefficients)
+        changes.append(float(np.max(np.abs(change))) / scale)
+        i, j = slot.positions[0]
+        target = np.fft.rfft(np.concatenate([[0.0], markov[:, i, j]]), 2 * (z.size - 1))
+        errors.append(float(np.max(np.abs(entry.response(z) - target)) / scale))
+        a, b, c = entry.blocks()
+        sequence = entry.markov(markov.shape[0])
+        for out, into in slot.positions:
+            fitted[:, out, into] = sequence
+            full_b = np.zeros((a.shape[0], n))
+            full_c = np.zeros((n, a.shape[0]))
+            full_b[:, into], full_c[out] = b, c
+            parts.append((a, full_b, full_c))
+            orders.append(a.shape[0])
+            blocks.append((out, into))
     if not parts:
-        fit = StateSpace(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), max(errors), ())
-    else:
-        fit = StateSpace(
-            np.ascontiguousarray(block_diag(*[p[0] for p in parts])),
-            np.ascontiguousarray(np.vstack([p[1] for p in parts])),
-            np.ascontiguousarray(np.hstack([p[2] for p in parts])),
-            max(errors),
-            tuple(orders),
-            tuple(blocks),
-        )
+        return StateSpace(np.zeros((0, 0)), np.zeros((0, n)), np.zeros((n, 0)), max(errors), ())
     return StateSpace(
-        fit.a,
-        fit.b,
-        fit.c,
-        fit.error,
-        fit.orders,
-        fit.blocks,
+        np.ascontiguousarray(block_diag(*[p[0] for p in parts])),
+        np.ascontiguousarray(np.vstack([p[1] for p in parts])),
+        np.ascontiguousarray(np.hstack([p[2] for p in parts])),
+        max(errors),
+        tuple(orders),
+        tuple(blocks),
         _kernel_error(fitted / weights[:, None, None], kernel),
+        max(changes),
     )
 
 

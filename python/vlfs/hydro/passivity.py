@@ -1,0 +1,219 @@
+"""Passivity of a fitted memory: its damping made positive semi-definite.
+
+The engine's memory damps motion at the step frequency ``theta = w dt`` with
+
+    P(theta) = dt/2 K_0 + Re G(exp(i theta)),   G(z) = sum_k y_k z^-k,
+
+``y_k`` the Markov parameters of the fit (``c a^(k-1) b``). Where ``P`` has a
+negative eigenvalue the memory feeds energy into motion at that frequency, and
+over a long record a slow mode there grows: a per-entry fit within a tolerance
+of each entry's peak leaves errors at low frequency, where the true damping of
+the drift modes is nearly zero, that do exactly that.
+
+:func:`enforce` changes the residues of the fitted entries (not their poles) as
+little as possible in the L2 norm of their Markov sequences (by Parseval, of
+their frequency responses) under the constraints ``u^T P(theta) u >= margin``,
+``u`` the eigenvectors of the negative eigenvalues found on the frequency grid,
+adding constraints until none is left (residue perturbation: Gustavsen and
+Semlyen, IEEE Trans. Power Systems 16(1), 2001, 97-104). Each round is a
+least-distance problem, solved through NNLS (Lawson and Hanson, *Solving Least
+Squares Problems*, 1974, ch. 23). DOF groups that no fitted entry couples are
+enforced apart, and identical groups (identical modules) once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import nnls
+
+from ..errors import InputError
+
+#: Constraint rounds before giving up.
+MAX_ROUNDS = 60
+#: Points added on each side of a dip of the lowest eigenvalue between grid points.
+REFINE = 8
+#: The smallest eigenvalue of ``P`` kept, with each DOF scaled by its largest damping.
+MARGIN = 1e-7
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One fitted entry: its poles (one per real pole or conjugate pair, the pair's
+    with positive imaginary part) and coefficients (see ``statespace._Entry``), and
+    the ``(output, input)`` DOF positions it fills (two for a symmetric pair)."""
+
+    poles: np.ndarray
+    coefficients: np.ndarray
+    positions: tuple[tuple[int, int], ...]
+
+
+def basis(poles: np.ndarray, lags: int) -> np.ndarray:
+    """Columns ``Re p^k`` (and ``Im p^k`` for pairs), ``k = 0 .. lags - 1``: the
+    Markov sequences (lags 1 .. lags) of an entry's coefficients."""
+    k = np.arange(lags)
+    columns = []
+    for p in poles:
+        powers = p**k
+        columns.append(powers.real)
+        if p.imag != 0:
+            columns.append(powers.imag)
+    return np.array(columns).T
+
+
+def responses(poles: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``(len(z), n_coefficients)``: the frequency response ``sum_k y_k z^-k`` of
+    each basis sequence (``Re p^(k-1)``, and ``Im p^(k-1)`` for a pair)."""
+    columns = []
+    for p in poles:
+        if p.imag == 0:
+            columns.append(1.0 / (z - p.real))
+        else:
+            low, high = 1.0 / (z - p), 1.0 / (z - np.conj(p))
+            columns += [0.5 * (low + high), 0.5j * (high - low)]
+    return np.array(columns).T
+
+
+def damping(slots: list[Slot], half_k0: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``P`` at the points ``z`` of the unit circle, (len(z), n, n), symmetric part."""
+    out = np.broadcast_to(half_k0, (z.size, *half_k0.shape)).copy()
+    for slot in slots:
+        real = (responses(slot.poles, z) @ slot.coefficients).real
+        for i, j in slot.positions:
+            out[:, i, j] += real
+    return 0.5 * (out + out.transpose(0, 2, 1))
+
+
+def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """The shortest ``x`` with ``g x >= h`` (Lawson and Hanson's LDP by NNLS)."""
+    n = g.shape[1]
+    norm = np.linalg.norm(g, axis=1)
+    g, h = g / norm[:, None], h / norm  # the same constraints, rows of unit norm
+    size = float(np.max(np.abs(h))) or 1.0  # and x in units of the largest distance
+    e = np.vstack([g.T, h[None, :] / size])
+    f = np.zeros(n + 1)
+    f[-1] = 1.0
+    u, _ = nnls(e, f, maxiter=50 * e.shape[1])
+    r = e @ u - f
+    if abs(r[-1]) < 1e-12:
+        raise InputError("no residues make the state-space memory passive")
+    return -size * r[:n] / r[-1]
+
+
+def _neighbours(values: np.ndarray) -> np.ndarray:
+    """The smaller of each value's two neighbours (one at the ends)."""
+    out = np.minimum(np.roll(values, 1), np.roll(values, -1))
+    out[0], out[-1] = values[1], values[-2]
+    return out
+
+
+def _refined(z: np.ndarray, lowest: np.ndarray) -> np.ndarray:
+    """``z`` with ``REFINE`` points more on each side of every local minimum of
+    ``lowest`` below ``1e3 MARGIN``: a dip narrower than the grid is not missed."""
+    dips = np.flatnonzero((lowest < 1e3 * MARGIN) & (lowest <= _neighbours(lowest)))
+    theta = np.angle(z)
+    step = theta[1] - theta[0]
+    extra = (theta[dips, None] + step * np.linspace(-1, 1, 2 * REFINE + 3)[1:-1]).ravel()
+    extra = extra[(extra >= 0) & (extra <= np.pi)]
+    return np.exp(1j * np.unique(np.concatenate([theta, extra])))
+
+
+def _groups(slots: list[Slot], half_k0: np.ndarray) -> list[list[int]]:
+    """DOF groups that neither a fitted entry nor ``K_0`` couples, in DOF order."""
+    n = half_k0.shape[0]
+    parent = list(range(n))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    pairs = [(i, j) for slot in slots for i, j in slot.positions]
+    pairs += list(zip(*np.nonzero(half_k0), strict=True))
+    for i, j in pairs:
+        parent[root(int(i))] = root(int(j))
+    groups: dict[int, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(root(i), []).append(i)
+    return list(groups.values())
+
+
+def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) -> list[Slot]:
+    """:func:`enforce` on one coupled group (local DOF numbers).
+
+    DOFs of different units (N s/m, N m s) are scaled alike first: ``P`` by
+    ``s_i s_j``, ``s_i^2`` the largest of ``P_ii``, so that eigenvectors, the
+    margin and each entry's change (relative to ``s_i s_j``) mean the same in
+    every DOF; passivity itself does not depend on the scaling."""
+    diagonal = np.einsum("tii->ti", damping(slots, half_k0, z))
+    size = np.sqrt(np.maximum(diagonal.max(axis=0), 0.0))
+    size = np.where(size > 0, size, 1.0)
+    scaled = 1.0 / np.outer(size, size)
+    # d = R dc / (s_i s_j) (R from the QR of each slot's basis sequences, counted
+    # once per position): the objective |d|^2 is the relative Markov change squared.
+    factors = []
+    for slot in slots:
+        i, j = slot.positions[0]
+        r = np.linalg.qr(basis(slot.poles, lags), mode="r") * np.sqrt(len(slot.positions))
+        factors.append(np.linalg.inv(r) * (size[i] * size[j]))
+    sizes = [s.coefficients.size for s in slots]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    rows: list[np.ndarray] = []
+    bounds: list[float] = []
+    current = slots
+    for _ in range(MAX_ROUNDS):
+        points = _refined(z, np.linalg.eigvalsh(damping(current, half_k0, z) * scaled)[:, 0])
+        values, vectors = np.linalg.eigh(damping(current, half_k0, points) * scaled)
+        lowest = values[:, 0]
+        below = lowest < 0.5 * MARGIN
+        if not below.any():
+            return current
+        original = damping(slots, half_k0, points)
+        for t in np.flatnonzero(below & (lowest <= _neighbours(lowest))):
+            for e in np.flatnonzero(values[t] < 0.5 * MARGIN):
+                u = vectors[t, :, e] / size  # u^T P u = (scaled eigenvector)^T P~ (...)
+                row = np.zeros(offsets[-1])
+                for s, slot in enumerate(slots):
+                    weight = sum(u[i] * u[j] for i, j in slot.positions)
+                    real = responses(slot.poles, points[t : t + 1])[0].real
+                    row[offsets[s] : offsets[s + 1]] = weight * real @ factors[s]
+                rows.append(row)
+                bounds.append(MARGIN - float(u @ original[t] @ u))
+        d = _least_distance(np.array(rows), np.array(bounds))
+        current = [
+            replace(
+                slot, coefficients=slot.coefficients + factors[s] @ d[offsets[s] : offsets[s + 1]]
+            )
+            for s, slot in enumerate(slots)
+        ]
+    raise InputError(
+        f"the state-space memory is still not passive after {MAX_ROUNDS} rounds of correction"
+    )
+
+
+def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) -> list[Slot]:
+    """``slots`` with residues corrected so that ``P`` (``half_k0`` = dt/2 K_0, n x n),
+    scaled by each DOF's largest damping, has no eigenvalue below ``MARGIN`` at the
+    points ``z`` of the unit circle; ``lags`` is the Markov sequences' length."""
+    done: dict[bytes, list[Slot]] = {}
+    out = list(slots)
+    for group in _groups(slots, half_k0):
+        local = {dof: k for k, dof in enumerate(group)}
+        members = [s for s, slot in enumerate(slots) if slot.positions[0][0] in local]
+        if not members:
+            continue
+        moved = [
+            replace(slots[s], positions=tuple((local[i], local[j]) for i, j in slots[s].positions))
+            for s in members
+        ]
+        block = np.ascontiguousarray(half_k0[np.ix_(group, group)])
+        key = block.tobytes() + b"".join(
+            m.poles.tobytes() + m.coefficients.tobytes() + repr(m.positions).encode() for m in moved
+        )
+        if key not in done:
+            done[key] = _enforce_group(moved, block, lags, z)
+        for s, fixed in zip(members, done[key], strict=True):
+            out[s] = replace(slots[s], coefficients=fixed.coefficients)
+    return out
