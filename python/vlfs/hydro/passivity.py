@@ -2,27 +2,34 @@
 
 The engine's memory damps motion at the step frequency ``theta = w dt`` with
 
-    P(theta) = dt/2 K_0 + Re G(exp(i theta)),   G(z) = sum_k y_k z^-k,
+    P(theta) = Re sum_k y_k exp(-i k theta),
 
-``y_k`` the Markov parameters of the fit (``c a^(k-1) b``). Where ``P`` has a
-negative eigenvalue the memory feeds energy into motion at that frequency, and
-over a long record a slow mode there grows: a per-entry fit within a tolerance
-of each entry's peak leaves errors at low frequency, where the true damping of
-the drift modes is nearly zero, that do exactly that.
+``y_0 = dt/2 K_0`` and ``y_k`` the memory's weights on the past velocities: the
+truncated convolution's ``dt w_k K_k`` or a fit's Markov parameters
+``c a^(k-1) b``. Where ``P`` has a negative eigenvalue the memory feeds energy
+into motion at that frequency, and over a long record a slow mode there grows.
+A truncated kernel is not passive (the cut rings at the memory's scale,
+``2 pi / T_m``), nor is a per-entry fit within a tolerance of each entry's peak:
+both err at low frequency, where the drift modes' true damping is nearly zero.
 
-:func:`enforce` changes the residues of the fitted entries (not their poles) as
-little as possible in the L2 norm of their Markov sequences (by Parseval, of
-their frequency responses) under the constraints ``u^T P(theta) u >= margin``,
-``u`` the eigenvectors of the negative eigenvalues found on the frequency grid,
-adding constraints until none is left (residue perturbation: Gustavsen and
-Semlyen, IEEE Trans. Power Systems 16(1), 2001, 97-104). Each round is a
+:func:`enforce` changes a fit's residues (not its poles) as little as
+possible, in the L2 norm of its Markov sequences (by Parseval, of its
+frequency responses) relative to each DOF pair's scale, under the constraints
+``u^T P(theta) u >= margin``, ``u`` the eigenvectors of the negative
+eigenvalues found on a frequency grid refined around every dip, adding
+constraints round by round until none is left (Gustavsen and Semlyen's residue
+perturbation, IEEE Trans. Power Systems 16(1), 2001, 97-104). Each round is a
 least-distance problem, solved through NNLS (Lawson and Hanson, *Solving Least
-Squares Problems*, 1974, ch. 23). DOF groups that no fitted entry couples are
-enforced apart, and identical groups (identical modules) once.
+Squares Problems*, 1974, ch. 23). DOF groups that nothing couples are
+corrected apart, and identical groups (identical modules) once. (The truncated
+kernel's ripple gives thousands of such dips over the whole band, which makes
+the same correction of the sampled kernel itself too slow to be worth it: a
+passive fit is the remedy for long records.)
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -97,7 +104,7 @@ def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
     u, _ = nnls(e, f, maxiter=50 * e.shape[1])
     r = e @ u - f
     if abs(r[-1]) < 1e-12:
-        raise InputError("no residues make the state-space memory passive")
+        raise InputError("no correction makes the memory passive")
     return -size * r[:n] / r[-1]
 
 
@@ -108,20 +115,67 @@ def _neighbours(values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _refined(z: np.ndarray, lowest: np.ndarray) -> np.ndarray:
-    """``z`` with ``REFINE`` points more on each side of every local minimum of
-    ``lowest`` below ``1e3 MARGIN``: a dip narrower than the grid is not missed."""
+def _dips(z: np.ndarray, lowest: np.ndarray) -> np.ndarray:
+    """``REFINE`` points on each side of every local minimum of ``lowest`` (on the
+    grid ``z``) below ``1e3 MARGIN``, off the grid: a dip narrower than the grid is
+    not missed."""
     dips = np.flatnonzero((lowest < 1e3 * MARGIN) & (lowest <= _neighbours(lowest)))
     theta = np.angle(z)
     step = theta[1] - theta[0]
-    extra = (theta[dips, None] + step * np.linspace(-1, 1, 2 * REFINE + 3)[1:-1]).ravel()
-    extra = extra[(extra >= 0) & (extra <= np.pi)]
-    return np.exp(1j * np.unique(np.concatenate([theta, extra])))
+    offsets = step * np.linspace(-1, 1, 2 * REFINE + 3)[1:-1]
+    extra = (theta[dips, None] + offsets[offsets != 0]).ravel()
+    return np.exp(1j * np.unique(extra[(extra >= 0) & (extra <= np.pi)]))
 
 
-def _groups(slots: list[Slot], half_k0: np.ndarray) -> list[list[int]]:
-    """DOF groups that neither a fitted entry nor ``K_0`` couples, in DOF order."""
-    n = half_k0.shape[0]
+def _rounds(
+    on_grid: Callable[[], np.ndarray],
+    at: Callable[[np.ndarray], np.ndarray],
+    original_at: Callable[[np.ndarray], np.ndarray],
+    row: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    update: Callable[[np.ndarray], None],
+    z: np.ndarray,
+    size: np.ndarray,
+) -> None:
+    """The rounds of constraints. ``on_grid()`` and ``at(points)`` give ``P`` of the
+    current memory on the grid ``z`` and at other points, ``original_at(points)``
+    the uncorrected memory's, ``row(u, point)`` the coefficients of ``u^T P u`` in
+    the correction's parameters ``d`` (it is linear in them), and ``update(d)``
+    makes the memory the original corrected by ``d``. ``size``: each DOF's scale."""
+    scaled = 1.0 / np.outer(size, size)
+    rows: list[np.ndarray] = []
+    bounds: list[float] = []
+    for _ in range(MAX_ROUNDS):
+        values, vectors = np.linalg.eigh(on_grid() * scaled)
+        extra = _dips(z, values[:, 0])
+        more_values, more_vectors = np.linalg.eigh(at(extra) * scaled)
+        points = np.concatenate([z, extra])
+        order = np.argsort(np.angle(points))
+        points = points[order]
+        values = np.concatenate([values, more_values])[order]
+        vectors = np.concatenate([vectors, more_vectors])[order]
+        lowest = values[:, 0]
+        below = lowest < 0.5 * MARGIN
+        if not below.any():
+            return
+        for t in np.flatnonzero(below & (lowest <= _neighbours(lowest))):
+            base = original_at(points[t : t + 1])[0]
+            for e in np.flatnonzero(values[t] < 0.5 * MARGIN):
+                u = vectors[t, :, e] / size  # u^T P u = (scaled eigenvector)^T P~ (...)
+                rows.append(row(u, points[t : t + 1]))
+                bounds.append(MARGIN - float(u @ base @ u))
+        update(_least_distance(np.array(rows), np.array(bounds)))
+    raise InputError(f"the memory is still not passive after {MAX_ROUNDS} rounds of correction")
+
+
+def _scales(p: np.ndarray) -> np.ndarray:
+    """Each DOF's scale: the square root of its largest damping ``P_ii`` (1 if none)."""
+    size = np.sqrt(np.maximum(np.einsum("tii->ti", p).max(axis=0), 0.0))
+    return np.where(size > 0, size, 1.0)
+
+
+def _groups(coupled: np.ndarray) -> list[list[int]]:
+    """DOF groups that ``coupled`` (n x n, bool) does not link, in DOF order."""
+    n = coupled.shape[0]
     parent = list(range(n))
 
     def root(i: int) -> int:
@@ -130,9 +184,7 @@ def _groups(slots: list[Slot], half_k0: np.ndarray) -> list[list[int]]:
             i = parent[i]
         return i
 
-    pairs = [(i, j) for slot in slots for i, j in slot.positions]
-    pairs += list(zip(*np.nonzero(half_k0), strict=True))
-    for i, j in pairs:
+    for i, j in zip(*np.nonzero(coupled), strict=True):
         parent[root(int(i))] = root(int(j))
     groups: dict[int, list[int]] = {}
     for i in range(n):
@@ -147,10 +199,7 @@ def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndar
     ``s_i s_j``, ``s_i^2`` the largest of ``P_ii``, so that eigenvectors, the
     margin and each entry's change (relative to ``s_i s_j``) mean the same in
     every DOF; passivity itself does not depend on the scaling."""
-    diagonal = np.einsum("tii->ti", damping(slots, half_k0, z))
-    size = np.sqrt(np.maximum(diagonal.max(axis=0), 0.0))
-    size = np.where(size > 0, size, 1.0)
-    scaled = 1.0 / np.outer(size, size)
+    size = _scales(damping(slots, half_k0, z))
     # d = R dc / (s_i s_j) (R from the QR of each slot's basis sequences, counted
     # once per position): the objective |d|^2 is the relative Markov change squared.
     factors = []
@@ -158,39 +207,32 @@ def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndar
         i, j = slot.positions[0]
         r = np.linalg.qr(basis(slot.poles, lags), mode="r") * np.sqrt(len(slot.positions))
         factors.append(np.linalg.inv(r) * (size[i] * size[j]))
-    sizes = [s.coefficients.size for s in slots]
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    rows: list[np.ndarray] = []
-    bounds: list[float] = []
-    current = slots
-    for _ in range(MAX_ROUNDS):
-        points = _refined(z, np.linalg.eigvalsh(damping(current, half_k0, z) * scaled)[:, 0])
-        values, vectors = np.linalg.eigh(damping(current, half_k0, points) * scaled)
-        lowest = values[:, 0]
-        below = lowest < 0.5 * MARGIN
-        if not below.any():
-            return current
-        original = damping(slots, half_k0, points)
-        for t in np.flatnonzero(below & (lowest <= _neighbours(lowest))):
-            for e in np.flatnonzero(values[t] < 0.5 * MARGIN):
-                u = vectors[t, :, e] / size  # u^T P u = (scaled eigenvector)^T P~ (...)
-                row = np.zeros(offsets[-1])
-                for s, slot in enumerate(slots):
-                    weight = sum(u[i] * u[j] for i, j in slot.positions)
-                    real = responses(slot.poles, points[t : t + 1])[0].real
-                    row[offsets[s] : offsets[s + 1]] = weight * real @ factors[s]
-                rows.append(row)
-                bounds.append(MARGIN - float(u @ original[t] @ u))
-        d = _least_distance(np.array(rows), np.array(bounds))
-        current = [
-            replace(
-                slot, coefficients=slot.coefficients + factors[s] @ d[offsets[s] : offsets[s + 1]]
-            )
-            for s, slot in enumerate(slots)
-        ]
-    raise InputError(
-        f"the state-space memory is still not passive after {MAX_ROUNDS} rounds of correction"
+    offsets = np.concatenate([[0], np.cumsum([s.coefficients.size for s in slots])])
+    current = list(slots)
+
+    def row(u: np.ndarray, point: np.ndarray) -> np.ndarray:
+        out = np.zeros(offsets[-1])
+        for s, slot in enumerate(slots):
+            weight = sum(u[i] * u[j] for i, j in slot.positions)
+            real = responses(slot.poles, point)[0].real
+            out[offsets[s] : offsets[s + 1]] = weight * real @ factors[s]
+        return out
+
+    def update(d: np.ndarray) -> None:
+        for s, slot in enumerate(slots):
+            change = factors[s] @ d[offsets[s] : offsets[s + 1]]
+            current[s] = replace(slot, coefficients=slot.coefficients + change)
+
+    _rounds(
+        lambda: damping(current, half_k0, z),
+        lambda points: damping(current, half_k0, points),
+        lambda points: damping(slots, half_k0, points),
+        row,
+        update,
+        z,
+        size,
     )
+    return current
 
 
 def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) -> list[Slot]:
@@ -199,7 +241,11 @@ def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) ->
     points ``z`` of the unit circle; ``lags`` is the Markov sequences' length."""
     done: dict[bytes, list[Slot]] = {}
     out = list(slots)
-    for group in _groups(slots, half_k0):
+    coupled = half_k0 != 0.0
+    for slot in slots:
+        for i, j in slot.positions:
+            coupled[i, j] = True
+    for group in _groups(coupled):
         local = {dof: k for k, dof in enumerate(group)}
         members = [s for s, slot in enumerate(slots) if slot.positions[0][0] in local]
         if not members:
@@ -217,3 +263,10 @@ def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) ->
         for s, fixed in zip(members, done[key], strict=True):
             out[s] = replace(slots[s], coefficients=fixed.coefficients)
     return out
+
+
+def unit_circle(lags: int) -> np.ndarray:
+    """``z = exp(i w dt)`` from w = 0 to pi / dt, fine enough for features of a
+    ``lags``-long sequence (the frequencies of an FFT of 16 x its length)."""
+    n_fft = 1 << int(np.ceil(np.log2(max(16 * lags, 4096))))
+    return np.exp(2j * np.pi * np.arange(n_fft // 2 + 1) / n_fft)

@@ -168,7 +168,7 @@ def _fit_entry(
     index = np.add.outer(np.arange(m), np.arange(m))
     hankel = np.where(index < m, coarse[np.minimum(index, m - 1)], 0.0)
     top = float(np.max(np.abs(coarse))) or 1.0
-    z = _unit_circle(lags)
+    z = passivity.unit_circle(lags)
     target = np.fft.rfft(np.concatenate([[0.0], y]), 2 * (z.size - 1))  # sum_k y_k z^-k
     best: tuple[_Entry, float] | None = None
     limit, wanted, q = min(max_order, m - 3), 40, 0
@@ -216,16 +216,9 @@ def _one_blas_thread() -> contextlib.AbstractContextManager:
     return threadpool_limits(limits=1, user_api="blas")
 
 
-def _unit_circle(lags: int) -> np.ndarray:
-    """``z = exp(i w dt)`` from w = 0 to pi / dt, fine enough for poles near the unit
-    circle of a ``lags``-long sequence (the frequencies of an FFT of 16 x its length)."""
-    n_fft = 1 << int(np.ceil(np.log2(max(16 * lags, 4096))))
-    return np.exp(2j * np.pi * np.arange(n_fft // 2 + 1) / n_fft)
-
-
 def _peak(y: np.ndarray) -> float:
     """Largest ``|sum_k y_k e^{-i w k dt}|`` over frequency."""
-    n_fft = 2 * (_unit_circle(y.size).size - 1)
+    n_fft = 2 * (passivity.unit_circle(y.size).size - 1)
     return float(np.max(np.abs(np.fft.rfft(np.concatenate([[0.0], y]), n_fft))))
 
 
@@ -282,7 +275,7 @@ def fit_kernel(
             positions = ((i, j), (j, i)) if together else ((i, j),)
             slots.append(passivity.Slot(entry.poles, entry.coefficients, positions))
             scales.append(scale)
-    z = _unit_circle(markov.shape[0])
+    z = passivity.unit_circle(markov.shape[0])
     fits = slots
     if passive and slots:
         slots = passivity.enforce(slots, 0.5 * dt * kernel[0], markov.shape[0], z)
