@@ -301,6 +301,10 @@ def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     short_memory.solver["memory"] = 60.0
     with pytest.warns(UserWarning, match="60-s memory is not passive"):
         montecarlo(short_memory, 1, duration=1800.0, progress=False)
-    # The shipped 120 s is passive enough: no warning (warnings are errors here).
+    # The shipped 120 s is passive enough, and so is a passive state-space fit of
+    # the 60 s: no warning (warnings are errors here).
     data = montecarlo(paper.without_impacts(), 1, duration=1800.0, progress=False)
     assert np.all(np.isfinite(data["std"].values))
+    short_memory.solver["radiation"] = "state-space"
+    fitted = montecarlo(short_memory, 1, duration=1800.0, progress=False)
+    assert fitted.attrs["radiation"] == "state-space"

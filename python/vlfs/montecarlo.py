@@ -253,7 +253,11 @@ def _results(values: Any) -> tuple[str, ...]:
 
 def _check_passivity(scenario: Scenario, duration: float) -> None:
     """Warns when the truncated memory's damping is negative enough for slow modes
-    to grow over a long record (see ``HydroDB.kernel_report``)."""
+    to grow over a long record (see ``HydroDB.kernel_report``); a passive
+    state-space fit cannot do that, and is not checked."""
+    solver = scenario.solver
+    if solver.get("radiation") == "state-space" and solver.get("state_space_passive", True):
+        return
     memory = float(memory_lags(scenario)[-1])
     report = scenario.structure().hydro.kernel_report(memory, dt=scenario.time["dt"])
     if report.passivity < PASSIVITY_WARNING:
@@ -262,7 +266,8 @@ def _check_passivity(scenario: Scenario, duration: float) -> None:
             f"down to {report.passivity:.2g} of the largest B (at "
             f"{report.passivity_omega:.2g} rad/s), so slow modes can grow over a "
             f"{duration:g}-s record; lengthen [solver] memory (HydroDB.kernel_report "
-            "measures it) or check the loads for drift",
+            'measures it), use radiation = "state-space" (made passive) or check the '
+            "loads for drift",
             stacklevel=3,
         )
 
