@@ -168,7 +168,7 @@ def memory_damping(fit, kernel: np.ndarray, dt: float, states: int, points: int)
 
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
-    # The per-entry fit within 5e-3 of each entry's peak leaves the memory's damping
+    # The per-entry fit within its tolerance of each entry's peak leaves the memory's damping
     # negative at some frequencies (as is the truncated kernel's); the correction
     # makes it positive semi-definite everywhere (checked on a grid 4x finer than
     # the one it was enforced on) while moving no entry by more than 1% of its peak.
@@ -189,9 +189,10 @@ def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_three_hour_oblique_storm_with_state_space_radiation_stays_stationary():
     # Without the passivity correction a slow mode of the unmoored chain (0.08
-    # rad/s) grows in a 3-hour storm at 75 deg and C1's x load ends 25% up on its
-    # first hour; with it the loads keep their level (and the convolution's).
+    # rad/s) grows in a 3-hour storm at 75 deg and, with a fit to 5e-3, C1's x load
+    # ends 25% up on its first hour; with it the loads keep their level.
     scenario = paper(75.0, "state-space", impacts=False)
+    scenario.solver["state_space_tolerance"] = 5e-3  # the default's closer fit grows less
     hour = round(3600.0 / scenario.time["dt"])
     growth = {}
     for passive in (True, False):
@@ -202,6 +203,26 @@ def test_a_three_hour_oblique_storm_with_state_space_radiation_stays_stationary(
         growth[passive] = load[-hour:].std(axis=0) / load[400:hour].std(axis=0) - 1
     assert np.all(np.abs(growth[True]) < 0.03), growth[True]
     assert np.max(growth[False]) > 0.1, growth[False]
+
+
+@pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
+def test_ten_minutes_of_head_seas_keep_the_x_loads_within_one_percent():
+    # The x loads at 0 deg follow the chain's slow surge, which the low-frequency
+    # memory sets: a tolerance of 5e-3 leaves them 4.5% off over 600 s; the
+    # default keeps them within 1%.
+    exact = montecarlo(
+        paper(0.0, "convolution", False), [0], duration=600.0, histories=[0], progress=False
+    )
+    loads = {}
+    for tolerance in (DEFAULT_STATE_SPACE_TOLERANCE, 5e-3):
+        scenario = paper(0.0, "state-space", False)
+        scenario.solver["state_space_tolerance"] = tolerance
+        fitted = montecarlo(scenario, [0], duration=600.0, histories=[0], progress=False)
+        loads[tolerance] = fitted.connector_force.sel(history_seed=0).values
+    reference = exact.connector_force.sel(history_seed=0).values
+    worst = {k: np.nanmax(rms_difference(reference, v)[:, 0]) for k, v in loads.items()}
+    assert worst[DEFAULT_STATE_SPACE_TOLERANCE] < 0.01, worst
+    assert worst[5e-3] > 0.02, worst
 
 
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")

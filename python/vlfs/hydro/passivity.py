@@ -33,14 +33,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import nnls
+from scipy.optimize import minimize_scalar, nnls
 
 from ..errors import InputError
 
 #: Constraint rounds before giving up.
 MAX_ROUNDS = 60
-#: Points added on each side of a dip of the lowest eigenvalue between grid points.
-REFINE = 8
+#: Most frequencies the correction checks ``P`` on.
+MAX_GRID = 1 << 19
+#: Local minima of the lowest eigenvalue on the grid below this (scaled as
+#: ``MARGIN``) are searched between their grid neighbours for the true minimum.
+DIP = 1e-2
 #: The smallest eigenvalue of ``P`` kept, with each DOF scaled by its largest damping.
 MARGIN = 1e-7
 
@@ -115,16 +118,24 @@ def _neighbours(values: np.ndarray) -> np.ndarray:
     return out
 
 
-def _dips(z: np.ndarray, lowest: np.ndarray) -> np.ndarray:
-    """``REFINE`` points on each side of every local minimum of ``lowest`` (on the
-    grid ``z``) below ``1e3 MARGIN``, off the grid: a dip narrower than the grid is
-    not missed."""
-    dips = np.flatnonzero((lowest < 1e3 * MARGIN) & (lowest <= _neighbours(lowest)))
+def _dips(
+    z: np.ndarray, lowest: np.ndarray, lowest_at: Callable[[np.ndarray], np.ndarray]
+) -> np.ndarray:
+    """The points (off the grid ``z``) where ``lowest_at``, the lowest eigenvalue,
+    is least between the neighbours of each of its local minima on the grid
+    (``lowest``) below ``DIP``: a dip narrower than the grid is not missed."""
     theta = np.angle(z)
-    step = theta[1] - theta[0]
-    offsets = step * np.linspace(-1, 1, 2 * REFINE + 3)[1:-1]
-    extra = (theta[dips, None] + offsets[offsets != 0]).ravel()
-    return np.exp(1j * np.unique(extra[(extra >= 0) & (extra <= np.pi)]))
+    found = []
+    for t in np.flatnonzero((lowest < DIP) & (lowest <= _neighbours(lowest))):
+        low, high = theta[max(t - 1, 0)], theta[min(t + 1, theta.size - 1)]
+        best = minimize_scalar(
+            lambda x: float(lowest_at(np.exp(1j * np.array([x])))[0]),
+            bounds=(low, high),
+            method="bounded",
+            options={"xatol": 1e-3 * (high - low)},
+        )
+        found.append(best.x)
+    return np.exp(1j * np.array(found))
 
 
 def _rounds(
@@ -146,7 +157,7 @@ def _rounds(
     bounds: list[float] = []
     for _ in range(MAX_ROUNDS):
         values, vectors = np.linalg.eigh(on_grid() * scaled)
-        extra = _dips(z, values[:, 0])
+        extra = _dips(z, values[:, 0], lambda p: np.linalg.eigvalsh(at(p) * scaled)[:, 0])
         more_values, more_vectors = np.linalg.eigh(at(extra) * scaled)
         points = np.concatenate([z, extra])
         order = np.argsort(np.angle(points))
@@ -199,6 +210,12 @@ def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndar
     ``s_i s_j``, ``s_i^2`` the largest of ``P_ii``, so that eigenvectors, the
     margin and each entry's change (relative to ``s_i s_j``) mean the same in
     every DOF; passivity itself does not depend on the scaling."""
+    # a grid four points across the narrowest resonance (width 1 - |p| in theta),
+    # up to MAX_GRID points
+    closest = max(float(np.max(np.abs(slot.poles))) for slot in slots)
+    points = min(int(np.ceil(4 * np.pi / max(1.0 - closest, 1e-12))), MAX_GRID)
+    if points > z.size:
+        z = np.exp(1j * np.linspace(0.0, np.pi, points))
     size = _scales(damping(slots, half_k0, z))
     # d = R dc / (s_i s_j) (R from the QR of each slot's basis sequences, counted
     # once per position): the objective |d|^2 is the relative Markov change squared.

@@ -54,8 +54,9 @@ from . import passivity
 #: Longest coarse sequence whose Hankel matrix is diagonalised (longer kernels are decimated).
 HANKEL_SIZE = 1500
 #: The default relative frequency-response error of each kernel entry's fit: it keeps
-#: the paper's connector loads within 1% RMS of the convolution (0.25% found).
-DEFAULT_TOLERANCE = 5e-3
+#: the paper's connector loads within 1% RMS of the convolution over 600 s (0.6% in
+#: x at 0 deg, where the slow surge of the chain makes 5e-3 give 4.5%).
+DEFAULT_TOLERANCE = 1e-3
 
 
 @dataclass(frozen=True)
