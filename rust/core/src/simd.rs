@@ -6,6 +6,48 @@
 //! fused multiply-add, which Rust never forms by itself), so every path gives
 //! bitwise the same result.
 
+/// Width of [`Lanes`]: one AVX-512 vector of `f64`, two AVX2 ones, four SSE2
+/// ones.
+pub(crate) const LANES: usize = 8;
+
+/// `W` values (by default [`LANES`]) and lane-wise arithmetic on them: each
+/// operation is `W / LANES` AVX-512 instructions in a [`widest`] closure
+/// (twice as many AVX2 ones, ...), the same IEEE operation in every lane
+/// whatever the extension. Aligned to a cache line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Lanes<const W: usize = LANES>(pub(crate) [f64; W]);
+
+impl<const W: usize> Lanes<W> {
+    pub(crate) const ZERO: Self = Self([0.0; W]);
+
+    #[inline(always)]
+    pub(crate) fn splat(value: f64) -> Self {
+        Self([value; W])
+    }
+}
+
+macro_rules! lane_wise {
+    ($trait:ident, $method:ident, $assign:tt) => {
+        impl<const W: usize> std::ops::$trait for Lanes<W> {
+            type Output = Self;
+
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut out = self.0;
+                for (o, b) in out.iter_mut().zip(other.0) {
+                    *o $assign b;
+                }
+                Self(out)
+            }
+        }
+    };
+}
+
+lane_wise!(Add, add, +=);
+lane_wise!(Sub, sub, -=);
+lane_wise!(Mul, mul, *=);
+
 /// Calls `f` from a function compiled with the widest vector extension the
 /// processor has (`f` is inlined into it).
 #[inline(always)]

@@ -7,9 +7,11 @@
 //! into the connected components of its nonzero pattern and each block keeps
 //! only the inputs its rows of `B` read and the outputs its columns of `C`
 //! feed. Blocks of one or two states with one input and one output (the modal
-//! form of a per-entry fit) are stepped together in flat arrays, in the widest
-//! SIMD the processor has; others on their own. A step costs the nonzeros of
-//! the blocks, whatever the memory length.
+//! form of a per-entry fit) are stepped together, [`LANES`] at a time in the
+//! widest SIMD the processor has; others on their own. A step costs the
+//! nonzeros of the blocks, whatever the memory length.
+
+use crate::simd::{LANES, Lanes};
 
 /// Borrowed matrices of a state-space fit: `a` (q x q), `b` (q x n), `c` (n x q), row-major.
 #[derive(Debug, Clone, Copy)]
@@ -113,28 +115,23 @@ fn diagonal_blocks(a: &[f64], q: usize) -> Vec<Vec<usize>> {
     blocks
 }
 
-/// Blocks of at most two states, one input and one output, as flat arrays:
+/// A block of at most two states with one input and one output:
 /// `z <- [[a11, a12], [a21, a22]] z + [b1, b2] v_input`, `h_output += c1 z1 + c2 z2`
 /// (a one-state block has zeros for its second state).
-#[derive(Debug, Clone, Default)]
-struct Modes {
-    a: [Vec<f64>; 4],
-    b: [Vec<f64>; 2],
-    c: [Vec<f64>; 2],
-    input: Vec<usize>,
-    output: Vec<usize>,
-    z: [Vec<f64>; 2],
-    /// Scratch: the inputs gathered, the outputs before they are added.
-    gathered: Vec<f64>,
-    contribution: Vec<f64>,
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    /// `[a11, a12, a21, a22, b1, b2, c1, c2]`.
+    coefficients: [f64; 8],
+    input: usize,
+    output: usize,
 }
 
-impl Modes {
-    /// Takes `block` if it has this shape.
-    fn take(&mut self, block: &Block) -> bool {
+impl Mode {
+    /// `block` as a mode, if it has this shape.
+    fn of(block: &Block) -> Option<Self> {
         let q = block.states;
         if q > 2 || block.inputs.len() != 1 || block.outputs.len() != 1 {
-            return false;
+            return None;
         }
         let at = |m: &[f64], i: usize| if i < m.len() { m[i] } else { 0.0 };
         let a = if q == 2 {
@@ -142,59 +139,133 @@ impl Modes {
         } else {
             [block.a[0], 0.0, 0.0, 0.0]
         };
-        for (dst, value) in self.a.iter_mut().zip(a) {
-            dst.push(value);
+        Some(Self {
+            coefficients: [
+                a[0],
+                a[1],
+                a[2],
+                a[3],
+                block.b[0],
+                at(&block.b, 1),
+                block.c[0],
+                at(&block.c, 1),
+            ],
+            input: block.inputs[0],
+            output: block.outputs[0],
+        })
+    }
+}
+
+/// The modes stepped [`LANES`] at a time. Modes with the same input and output
+/// form a channel; the channels, most modes first, are dealt into groups of
+/// [`LANES`], one a lane, and a group stores its channels' modes row by row
+/// (a channel short of modes padded with zero ones, which stay zero). A row is
+/// then one vector operation per coefficient, the input is one gathered
+/// vector per group, and each lane sums its channel's history in a register
+/// while the states are updated; only the channel sums are scattered to the
+/// outputs. A step reads the coefficients once, in order.
+#[derive(Debug, Clone, Default)]
+struct Modes {
+    /// Per group: its number of rows (the modes of its first channel).
+    rows: Vec<usize>,
+    /// Per group and row, lane-wise: `[a11, a12, a21, a22, b1, b2, c1, c2]`.
+    coefficients: Vec<[Lanes; 8]>,
+    /// Per group and row, lane-wise: `[z1, z2]`.
+    state: Vec<[Lanes; 2]>,
+    /// Per lane (channel): input and output (zero on the padding lanes).
+    input: Vec<usize>,
+    output: Vec<usize>,
+    /// Number of modes, and of channels (lanes past it are padding).
+    count: usize,
+    channels: usize,
+    /// Per lane: the channel's `sum c1 z1 + c2 z2` after the last push.
+    history: Vec<f64>,
+}
+
+impl Modes {
+    fn new(modes: &[Mode]) -> Self {
+        let mut channels: Vec<Vec<&Mode>> = Vec::new();
+        for mode in modes {
+            let same = |c: &Vec<&Mode>| c[0].input == mode.input && c[0].output == mode.output;
+            match channels.iter_mut().find(|c| same(c)) {
+                Some(channel) => channel.push(mode),
+                None => channels.push(vec![mode]),
+            }
         }
-        self.b[0].push(block.b[0]);
-        self.b[1].push(at(&block.b, 1));
-        self.c[0].push(block.c[0]);
-        self.c[1].push(at(&block.c, 1));
-        self.input.push(block.inputs[0]);
-        self.output.push(block.outputs[0]);
-        self.z[0].push(0.0);
-        self.z[1].push(0.0);
-        self.gathered.push(0.0);
-        self.contribution.push(0.0);
-        true
+        channels.sort_by_key(|c| std::cmp::Reverse(c.len())); // stable: ties keep their order
+        let mut layout = Self {
+            count: modes.len(),
+            channels: channels.len(),
+            ..Self::default()
+        };
+        for group in channels.chunks(LANES) {
+            let rows = group[0].len();
+            layout.rows.push(rows);
+            for r in 0..rows {
+                let mut row = [Lanes::ZERO; 8];
+                for (l, channel) in group.iter().enumerate() {
+                    if let Some(mode) = channel.get(r) {
+                        for (k, &value) in mode.coefficients.iter().enumerate() {
+                            row[k].0[l] = value;
+                        }
+                    }
+                }
+                layout.coefficients.push(row);
+                layout.state.push([Lanes::ZERO; 2]);
+            }
+            for l in 0..LANES {
+                let (input, output) = group.get(l).map_or((0, 0), |c| (c[0].input, c[0].output));
+                layout.input.push(input);
+                layout.output.push(output);
+            }
+        }
+        layout.history = vec![0.0; layout.input.len()];
+        layout
     }
 
+    /// `z <- A z + B v`, and each channel's history from the new states.
     fn push(&mut self, v: &[f64]) {
-        for (g, &j) in self.gathered.iter_mut().zip(&self.input) {
-            *g = v[j];
-        }
-        let count = self.gathered.len();
-        let [a11, a12, a21, a22] = self.a.each_ref().map(|x| &x[..count]);
-        let [b1, b2] = self.b.each_ref().map(|x| &x[..count]);
-        let u = &self.gathered[..count];
-        let [z1, z2] = &mut self.z;
-        let (z1, z2) = (&mut z1[..count], &mut z2[..count]);
+        let Self {
+            rows,
+            coefficients,
+            state,
+            input,
+            history,
+            ..
+        } = self;
         crate::simd::widest(
             #[inline(always)]
             || {
-                for m in 0..count {
-                    let (x1, x2) = (z1[m], z2[m]);
-                    z1[m] = a11[m] * x1 + a12[m] * x2 + b1[m] * u[m];
-                    z2[m] = a21[m] * x1 + a22[m] * x2 + b2[m] * u[m];
+                let mut at = 0;
+                for ((&rows, input), history) in rows
+                    .iter()
+                    .zip(input.chunks_exact(LANES))
+                    .zip(history.chunks_exact_mut(LANES))
+                {
+                    let u = Lanes(std::array::from_fn(|l| v[input[l]]));
+                    let mut sum = Lanes::ZERO;
+                    for (&row, z) in coefficients[at..at + rows]
+                        .iter()
+                        .zip(&mut state[at..at + rows])
+                    {
+                        let [a11, a12, a21, a22, b1, b2, c1, c2] = row;
+                        let [x1, x2] = *z;
+                        let z1 = a11 * x1 + a12 * x2 + b1 * u;
+                        let z2 = a21 * x1 + a22 * x2 + b2 * u;
+                        sum = sum + (c1 * z1 + c2 * z2);
+                        *z = [z1, z2];
+                    }
+                    history.copy_from_slice(&sum.0);
+                    at += rows;
                 }
             },
         );
     }
 
-    fn add_history(&mut self, out: &mut [f64]) {
-        let count = self.contribution.len();
-        let [c1, c2] = self.c.each_ref().map(|x| &x[..count]);
-        let [z1, z2] = self.z.each_ref().map(|x| &x[..count]);
-        let y = &mut self.contribution[..count];
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                for m in 0..count {
-                    y[m] = c1[m] * z1[m] + c2[m] * z2[m];
-                }
-            },
-        );
-        for (&y, &i) in self.contribution.iter().zip(&self.output) {
-            out[i] += y;
+    fn add_history(&self, out: &mut [f64]) {
+        let lanes = self.history.iter().zip(&self.output).take(self.channels);
+        for (&h, &i) in lanes {
+            out[i] += h;
         }
     }
 }
@@ -211,15 +282,21 @@ impl StateSpaceMemory {
     /// n x n, for the implicit current-step term); starts from `v0`.
     pub fn new(fit: StateSpaceView<'_>, k0: &[f64], dt: f64, v0: &[f64]) -> Self {
         let n = v0.len();
-        let mut modes = Modes::default();
+        let mut modes = Vec::new();
         let blocks = diagonal_blocks(fit.a, fit.states)
             .iter()
             .map(|rows| Block::new(&fit, n, rows))
-            .filter(|block| !modes.take(block))
+            .filter(|block| match Mode::of(block) {
+                Some(mode) => {
+                    modes.push(mode);
+                    false
+                }
+                None => true,
+            })
             .collect();
         let mut memory = Self {
             k0: k0.iter().map(|&s| dt * s).collect(),
-            modes,
+            modes: Modes::new(&modes),
             blocks,
         };
         // v_0 is the integral's lower end: the trapezoid's half weight, always.
@@ -232,7 +309,7 @@ impl StateSpaceMemory {
     /// together, and the sizes of the other diagonal blocks of `A`.
     pub fn block_sizes(&self) -> (usize, Vec<usize>) {
         (
-            self.modes.input.len(),
+            self.modes.count,
             self.blocks.iter().map(|b| b.states).collect(),
         )
     }
