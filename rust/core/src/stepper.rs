@@ -18,9 +18,10 @@
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{Llt, PartialPivLu, Solve};
-use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Mat, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
+use crate::matvec::LaneMatrix;
 use crate::memory::{MemoryConvolution, Radiation, StateSpaceMemory, StateSpaceView};
 use crate::scheme::Scheme;
 
@@ -57,10 +58,10 @@ pub struct Stepper {
     /// velocity and acceleration at the current step.
     work: Vec<f64>,
     /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`: `a_{n+1} = gain work`.
-    gain: Mat<f64>,
+    gain: LaneMatrix,
     memory: Option<Radiation>,
     /// `dt K_0 / 2`, needed to form `R_{n+1}` when `alpha_f != 0`.
-    k0_half: Option<Mat<f64>>,
+    k0_half: Option<LaneMatrix>,
     /// Memory force `R_n` and external force `F_n` at the current step.
     memory_force: Vec<f64>,
     force: Vec<f64>,
@@ -167,9 +168,11 @@ impl Stepper {
             dt,
             scheme,
             work,
-            gain,
+            gain: LaneMatrix::new(gain.as_ref()),
             memory,
-            k0_half: if alpha_f != 0.0 { k0_half } else { None },
+            k0_half: k0_half
+                .filter(|_| alpha_f != 0.0)
+                .map(|k| LaneMatrix::new(k.as_ref())),
             memory_force: vec![0.0; n],
             force: f0.to_vec(),
             history: vec![0.0; n],
@@ -212,30 +215,28 @@ impl Stepper {
             Some(memory) => memory.history(&mut self.history),
             None => self.history.fill(0.0),
         }
-        for (i, f) in self.work[..n].iter_mut().enumerate() {
-            *f = keep * (f_next[i] - self.history[i])
-                + alpha_f * (self.force[i] - self.memory_force[i]);
-        }
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.acceleration, n, 1),
-            Accum::Replace,
-            &self.gain,
-            MatRef::from_column_major_slice(&self.work, 4 * n, 1),
-            1.0,
-            Par::Seq,
-        );
-
         let dt = self.dt;
-        let (x, rest) = self.work[n..].split_at_mut(n);
-        let (v, a) = rest.split_at_mut(n);
-        for i in 0..n {
-            let a_new = self.acceleration[i];
-            x[i] += dt * v[i] + dt * dt * ((0.5 - beta) * a[i] + beta * a_new);
-            v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new);
-            a[i] = a_new;
-        }
+        let finite = crate::simd::widest(
+            #[inline(always)]
+            || {
+                let (f_next, history) = (&f_next[..n], &self.history[..n]);
+                let (force, memory_force) = (&self.force[..n], &self.memory_force[..n]);
+                for (i, f) in self.work[..n].iter_mut().enumerate() {
+                    *f = keep * (f_next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
+                }
+                self.gain.apply(&self.work, &mut self.acceleration);
+                let (x, rest) = self.work[n..].split_at_mut(n);
+                let (v, a) = rest.split_at_mut(n);
+                for (i, &a_new) in self.acceleration[..n].iter().enumerate() {
+                    x[i] += dt * v[i] + dt * dt * ((0.5 - beta) * a[i] + beta * a_new);
+                    v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new);
+                    a[i] = a_new;
+                }
+                self.work[n..].iter().fold(true, |ok, s| ok & s.is_finite())
+            },
+        );
         self.step += 1;
-        if !self.work[n..].iter().all(|s| s.is_finite()) {
+        if !finite {
             return Err(Error::Diverged {
                 step: self.step,
                 time: self.step as f64 * dt,
@@ -243,15 +244,10 @@ impl Stepper {
         }
         if let Some(k0_half) = &self.k0_half {
             // R_{n+1} = dt K_0 v_{n+1} / 2 + history
-            self.memory_force.copy_from_slice(&self.history);
-            matmul(
-                MatMut::from_column_major_slice_mut(&mut self.memory_force, n, 1),
-                Accum::Add,
-                k0_half,
-                MatRef::from_column_major_slice(&self.work[2 * n..3 * n], n, 1),
-                1.0,
-                Par::Seq,
-            );
+            k0_half.apply(&self.work[2 * n..3 * n], &mut self.memory_force);
+            for (r, h) in self.memory_force.iter_mut().zip(&self.history) {
+                *r += h;
+            }
         }
         if let Some(memory) = &mut self.memory {
             memory.push(&self.work[2 * n..3 * n]);

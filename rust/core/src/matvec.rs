@@ -1,0 +1,123 @@
+//! Small dense matrix-vector products for the per-step work (the stepper's
+//! `n x 4n` gain), in a fixed summation order whatever the vector extension.
+//!
+//! The matrix is stored column by column, each column as lane arrays (rows
+//! padded with zeros to a multiple of [`LANES`]). `y = A x` takes up to four
+//! lane arrays of rows at a time (32 rows, in registers) through all the
+//! columns in order, summing the even and the odd columns apart (two chains,
+//! half the add latency) and then together: `y_i = sum_even + sum_odd`.
+
+use faer::MatRef;
+
+use crate::simd::{LANES, Lanes};
+
+/// Lane arrays of rows summed together in registers.
+const CHUNK: usize = 4;
+
+/// A dense `rows x cols` matrix laid out for [`LaneMatrix::apply`].
+#[derive(Debug, Clone)]
+pub(crate) struct LaneMatrix {
+    rows: usize,
+    cols: usize,
+    /// Chunk by chunk of `CHUNK * LANES` rows (the last one maybe fewer,
+    /// padded with zeros to a multiple of [`LANES`]), column by column.
+    data: Vec<f64>,
+}
+
+impl LaneMatrix {
+    pub(crate) fn new(a: MatRef<'_, f64>) -> Self {
+        let (rows, cols) = (a.nrows(), a.ncols());
+        let mut data = Vec::with_capacity(rows.next_multiple_of(LANES) * cols);
+        for first in (0..rows).step_by(CHUNK * LANES) {
+            let height = (CHUNK * LANES).min(rows.next_multiple_of(LANES) - first);
+            for k in 0..cols {
+                data.extend(
+                    (first..first + height).map(|i| if i < rows { a[(i, k)] } else { 0.0 }),
+                );
+            }
+        }
+        Self { rows, cols, data }
+    }
+
+    /// `y = A x` (`x` of `cols`, `y` of `rows` entries).
+    pub(crate) fn apply(&self, x: &[f64], y: &mut [f64]) {
+        assert_eq!(x.len(), self.cols, "x has one entry a column");
+        assert_eq!(y.len(), self.rows, "y has one entry a row");
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                let mut at = 0;
+                for first in (0..self.rows).step_by(CHUNK * LANES) {
+                    let data = &self.data[at..];
+                    let y = &mut y[first..self.rows.min(first + CHUNK * LANES)];
+                    at += self.cols
+                        * match y.len().div_ceil(LANES) {
+                            1 => chunk::<LANES>(data, x, y),
+                            2 => chunk::<{ 2 * LANES }>(data, x, y),
+                            3 => chunk::<{ 3 * LANES }>(data, x, y),
+                            _ => chunk::<{ CHUNK * LANES }>(data, x, y),
+                        };
+                }
+            },
+        );
+    }
+}
+
+/// `y = A x` for the `W` rows of a chunk (the first `y.len()`), from `data`
+/// on; returns `W`.
+#[inline(always)]
+fn chunk<const W: usize>(data: &[f64], x: &[f64], y: &mut [f64]) -> usize {
+    let (columns, _) = data[..W * x.len()].as_chunks::<W>();
+    let mut even = Lanes::<W>::ZERO;
+    let mut odd = Lanes::<W>::ZERO;
+    let pairs = columns.chunks_exact(2);
+    let last = pairs.remainder();
+    for (pair, scales) in pairs.zip(x.chunks_exact(2)) {
+        even = even + Lanes(pair[0]) * Lanes::splat(scales[0]);
+        odd = odd + Lanes(pair[1]) * Lanes::splat(scales[1]);
+    }
+    if let ([column], Some(&s)) = (last, x.last()) {
+        even = even + Lanes(*column) * Lanes::splat(s);
+    }
+    let sum = even + odd;
+    y.copy_from_slice(&sum.0[..y.len()]);
+    W
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+
+    #[test]
+    fn products_are_the_sums_of_even_and_odd_columns() {
+        // Every shape up to past two chunks of rows, against the sum written
+        // out in the documented order (so bitwise equal), and, with integer
+        // entries (exact sums), against the plain product.
+        for rows in [1, 5, 8, 9, 24, 30, 32, 33, 40, 64, 70] {
+            for cols in [1, 2, 3, 7, 120] {
+                let a = Mat::from_fn(rows, cols, |i, k| {
+                    ((i * 7 + k * 13) % 17) as f64 - 8.0 + 0.1 * (i as f64 + 1.0).sqrt()
+                });
+                let x: Vec<f64> = (0..cols).map(|k| (k as f64 * 0.7).sin()).collect();
+                let mut y = vec![f64::NAN; rows];
+                LaneMatrix::new(a.as_ref()).apply(&x, &mut y);
+                for i in 0..rows {
+                    let (mut even, mut odd) = (0.0, 0.0);
+                    for k in 0..cols {
+                        let s = if k % 2 == 0 { &mut even } else { &mut odd };
+                        *s += a[(i, k)] * x[k];
+                    }
+                    assert_eq!(y[i], even + odd, "row {i} of {rows} x {cols}");
+                }
+                let a = Mat::from_fn(rows, cols, |i, k| ((i * 3 + k * 5) % 11) as f64 - 5.0);
+                let x: Vec<f64> = (0..cols).map(|k| (k % 7) as f64 - 3.0).collect();
+                LaneMatrix::new(a.as_ref()).apply(&x, &mut y);
+                for i in 0..rows {
+                    let want: f64 = (0..cols).map(|k| a[(i, k)] * x[k]).sum();
+                    assert_eq!(y[i], want);
+                }
+            }
+        }
+    }
+}
