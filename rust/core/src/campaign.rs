@@ -19,6 +19,7 @@ use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::model::Model;
 use crate::stepper::Stepper;
+use crate::waves::WaveForce;
 
 /// One seed's harmonic components: `omega` (rad/s, `n_c`), and the real and
 /// imaginary parts of `c` (N per DOF, row-major `n_c x n`).
@@ -150,58 +151,6 @@ impl Running {
     }
 }
 
-/// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, advanced step by step by a
-/// rotation through `w_j dt` and computed afresh every [`Phasors::EXACT_EVERY`]
-/// steps, so the rotations' round-off (about 1e-16 each) stays below ~1e-13.
-/// Costs 4 multiply-adds per component per step instead of a `sin_cos`.
-struct Phasors {
-    omega: Vec<f64>,
-    dt: f64,
-    step: usize,
-    cos: Vec<f64>,
-    sin: Vec<f64>,
-    turn_cos: Vec<f64>,
-    turn_sin: Vec<f64>,
-}
-
-impl Phasors {
-    const EXACT_EVERY: usize = 256;
-
-    fn new(omega: &[f64], dt: f64) -> Self {
-        let (turn_sin, turn_cos) = omega.iter().map(|w| (w * dt).sin_cos()).unzip();
-        Self {
-            omega: omega.to_vec(),
-            dt,
-            step: 0,
-            cos: vec![1.0; omega.len()],
-            sin: vec![0.0; omega.len()],
-            turn_cos,
-            turn_sin,
-        }
-    }
-
-    /// Moves to `step`: by one rotation from the step before, afresh otherwise
-    /// (and every [`Phasors::EXACT_EVERY`] steps).
-    fn advance_to(&mut self, step: usize) {
-        if step == self.step {
-            return;
-        }
-        let consecutive = step == self.step + 1;
-        self.step = step;
-        if !consecutive || step.is_multiple_of(Self::EXACT_EVERY) {
-            let t = step as f64 * self.dt;
-            for ((c, s), w) in self.cos.iter_mut().zip(&mut self.sin).zip(&self.omega) {
-                (*s, *c) = (w * t).sin_cos();
-            }
-        } else {
-            let turns = self.turn_cos.iter().zip(&self.turn_sin);
-            for ((c, s), (tc, ts)) in self.cos.iter_mut().zip(&mut self.sin).zip(turns) {
-                (*c, *s) = (*c * tc - *s * ts, *s * tc + *c * ts);
-            }
-        }
-    }
-}
-
 /// Checks a schedule and a seed's harmonics against the model, naming the bad argument.
 pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'_>) -> Result<()> {
     let n = model.n;
@@ -266,25 +215,10 @@ pub fn run_seed(
     check(model, schedule, harmonics)?;
     let (n, dt, n_out) = (model.n, model.dt, model.n_outputs);
     let mut force = vec![0.0; n];
-    let mut phasors = Phasors::new(harmonics.omega, dt);
+    let mut waves = WaveForce::new(harmonics, n, dt);
     let mut force_at = |step: usize, force: &mut [f64]| {
         let t = step as f64 * dt;
-        force.fill(0.0);
-        phasors.advance_to(step);
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                for (j, (&cos, &sin)) in phasors.cos.iter().zip(&phasors.sin).enumerate() {
-                    let (re, im) = (
-                        &harmonics.real[j * n..(j + 1) * n],
-                        &harmonics.imag[j * n..(j + 1) * n],
-                    );
-                    for ((f, &a), &b) in force.iter_mut().zip(re).zip(im) {
-                        *f += a * cos - b * sin;
-                    }
-                }
-            },
-        );
+        force.copy_from_slice(waves.at(step));
         if schedule.ramp > 0.0 && t < schedule.ramp {
             let r = 0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos());
             force.iter_mut().for_each(|f| *f *= r);
@@ -394,29 +328,5 @@ mod tests {
             one.add(&[value]);
         }
         assert_eq!(one.finish().peaks, vec![vec![4.0]]);
-    }
-
-    #[test]
-    fn rotated_phasors_stay_on_the_exact_ones() {
-        // w dt and w t exact in binary, so the reference sin_cos(w t) is exact to
-        // its last bit and the bound measures the rotations alone: 255 of them at
-        // a few ulp each (without re-anchoring the error would grow ~400-fold).
-        let omega = [0.5, 1.25, 3.0, 4.75];
-        let dt = 0.0625;
-        let mut phasors = Phasors::new(&omega, dt);
-        let mut worst: f64 = 0.0;
-        for step in 0..100_000 {
-            phasors.advance_to(step);
-            for (j, w) in omega.iter().enumerate() {
-                let (s, c) = (w * step as f64 * dt).sin_cos();
-                worst = worst.max((phasors.cos[j] - c).abs().max((phasors.sin[j] - s).abs()));
-            }
-        }
-        let bound = 256.0 * 4.0 * f64::EPSILON;
-        assert!(worst < bound, "largest departure {worst:e} > {bound:e}");
-        // A step that is not the next one is computed afresh.
-        phasors.advance_to(12_345);
-        let (s, c) = (omega[1] * 12_345.0 * dt).sin_cos();
-        assert_eq!((phasors.sin[1], phasors.cos[1]), (s, c));
     }
 }

@@ -31,6 +31,7 @@ mod simd;
 pub mod simulation;
 mod state_space;
 pub mod stepper;
+mod waves;
 
 pub use array::ArrayView;
 pub use error::{Error, Result};
