@@ -29,6 +29,7 @@ mod partitioned;
 pub mod scheme;
 mod simd;
 pub mod simulation;
+mod sparse;
 mod state_space;
 pub mod stepper;
 mod waves;

@@ -2,13 +2,11 @@
 //! matrices, shared by single runs ([`crate::Simulation`]) and seed campaigns
 //! ([`crate::campaign`]).
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
-
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::memory::StateSpaceView;
 use crate::scheme::Scheme;
+use crate::sparse::SparseRows;
 use crate::stepper::System;
 
 /// The parts of a run that do not depend on its forcing, as borrowed row-major arrays.
@@ -52,8 +50,9 @@ pub struct Model<'a> {
     stiffness: &'a [f64],
     damping: Vec<f64>,
     kernel: Option<(&'a [f64], usize)>,
-    output_displacement: Option<MatRef<'a, f64>>,
-    output_velocity: Option<MatRef<'a, f64>>,
+    /// `D` and `E` of `y = D x + E v`, by their nonzeros.
+    output_displacement: Option<SparseRows>,
+    output_velocity: Option<SparseRows>,
 }
 
 impl<'a> Model<'a> {
@@ -103,7 +102,7 @@ impl<'a> Model<'a> {
         };
         let mut n_outputs = None;
         let mut output_matrix =
-            |view: Option<ArrayView<'a>>, name: &'static str| -> Result<Option<MatRef<'a, f64>>> {
+            |view: Option<ArrayView<'a>>, name: &'static str| -> Result<Option<SparseRows>> {
                 let Some(d) = view else { return Ok(None) };
                 let rows = *n_outputs.get_or_insert(d.shape.first().copied().unwrap_or(0));
                 d.check(
@@ -111,7 +110,7 @@ impl<'a> Model<'a> {
                     &[Some(rows), Some(n)],
                     &format!("(n_outputs, {n}), n_outputs the same for both output matrices"),
                 )?;
-                Ok(Some(MatRef::from_row_major_slice(d.data, rows, n)))
+                Ok(Some(SparseRows::new(d.data, n)))
             };
         let state_space = match inputs.state_space {
             None => None,
@@ -167,15 +166,13 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// `y = D x + E v` into `y` (`n_outputs` long).
+    /// `y = D x + E v` into `y` (`n_outputs` long): each `y_i` sums the
+    /// nonzero terms of `D`'s row in column order, then those of `E`'s.
     pub fn output(&self, x: &[f64], v: &[f64], y: &mut [f64]) {
         y.fill(0.0);
-        let rows = self.n_outputs;
-        let mut y = MatMut::from_column_major_slice_mut(y, rows, 1);
-        for (matrix, state) in [(self.output_displacement, x), (self.output_velocity, v)] {
+        for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
             if let Some(m) = matrix {
-                let state = MatRef::from_column_major_slice(state, self.n, 1);
-                matmul(y.as_mut(), Accum::Add, m, state, 1.0, Par::Seq);
+                m.add_product(state, y);
             }
         }
     }
