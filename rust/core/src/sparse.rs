@@ -35,9 +35,11 @@ impl SparseRows {
         for (i, y) in y.iter_mut().enumerate() {
             let range = self.starts[i]..self.starts[i + 1];
             let terms = self.columns[range.clone()].iter().zip(&self.values[range]);
+            let mut sum = *y;
             for (&k, &a) in terms {
-                *y += a * x[k];
+                sum += a * x[k];
             }
+            *y = sum;
         }
     }
 }
