@@ -8,16 +8,27 @@
 //!   identical uncoupled 6 x 6 blocks of 1201 lags (the paper's example shape),
 //!   with the direct sum, the blocked sum and the automatic FFT-partitioned one;
 //! * `run/1000_steps`: `Simulation::new(..)?.run()` for 1000 steps (the memory
-//!   fills only after 1200 steps, so the history gets longer along this run).
+//!   fills only after 1200 steps, so the history gets longer along this run);
+//! * `campaign/state_space_step`, `campaign/convolution_step`: one step of a
+//!   campaign seed (`run_seed`) on the paper's shape: five identical 6-DOF
+//!   modules chained by springs, 24 connector outputs of 6 DOF each, 50 wave
+//!   components, and either 705 two-state modes (per module 10 kernel entries
+//!   of 6 to 32 modes, like the paper's fit) or the convolution of 1201 lags;
+//!   the time of a 5,300-step seed minus that of a 1,300-step one, per step
+//!   between (so the set-up does not count).
 //!
 //! `cargo bench -p vlfs-core --bench stepper` (add `-- --quick` for a short run).
 
 use std::hint::black_box;
 use std::time::Duration;
 
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
 use criterion::{Criterion, criterion_group, criterion_main};
+use vlfs_core::campaign::{Harmonics, Schedule, run_seed};
 use vlfs_core::memory::{Evaluation, MemoryConvolution};
-use vlfs_core::{ArrayView, Inputs, ModelInputs, Scheme, Simulation};
+use vlfs_core::{ArrayView, Inputs, Model, ModelInputs, Scheme, Simulation};
 
 const N: usize = 30;
 const N_LAGS: usize = 1201;
@@ -138,9 +149,9 @@ fn memory(c: &mut Criterion) {
     memory_steps(c, "memory", &case().kernel, &evaluations);
 }
 
-fn paper_memory(c: &mut Criterion) {
-    let case = case();
-    // Five modules with the same 6 x 6 kernel (the dense case's first block), uncoupled.
+/// The paper's kernel shape: five identical uncoupled 6 x 6 blocks (the dense
+/// case's first block), `N_LAGS x N x N`.
+fn paper_kernel(case: &Case) -> Vec<f64> {
     let mut kernel = vec![0.0; N_LAGS * N * N];
     for (k, lag) in kernel.chunks_exact_mut(N * N).enumerate() {
         for module in 0..5 {
@@ -151,6 +162,12 @@ fn paper_memory(c: &mut Criterion) {
             }
         }
     }
+    kernel
+}
+
+fn paper_memory(c: &mut Criterion) {
+    let case = case();
+    let kernel = paper_kernel(&case);
     let evaluations = [
         ("direct", Evaluation::Blocked(1)),
         ("blocked_32", Evaluation::Blocked(32)),
@@ -189,5 +206,140 @@ fn run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, memory, paper_memory, run);
+/// A state-space fit of the paper's shape, `(A, B, C, states)`: per module, 10
+/// kernel entries `(i, j)` with 6 to 32 two-state modes each (705 in all),
+/// `z <- r [[cos t, -sin t], [sin t, cos t]] z + [1, 0] v_j`.
+fn paper_fit(rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
+    let entries = [
+        ((0, 0), 32),
+        ((1, 1), 22),
+        ((2, 2), 22),
+        ((3, 3), 19),
+        ((4, 4), 14),
+        ((5, 5), 7),
+        ((0, 4), 7),
+        ((4, 0), 6),
+        ((1, 3), 6),
+        ((3, 1), 6),
+    ];
+    let modes: usize = 5 * entries.iter().map(|(_, count)| count).sum::<usize>();
+    let q = 2 * modes;
+    let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
+    let mut at = 0;
+    for module in 0..5 {
+        for &((i, j), count) in &entries {
+            for m in 0..count {
+                let (r, t) = (0.999 - 0.002 * m as f64, 0.01 + 0.05 * m as f64);
+                a[at * q + at] = r * t.cos();
+                a[at * q + at + 1] = -r * t.sin();
+                a[(at + 1) * q + at] = r * t.sin();
+                a[(at + 1) * q + at + 1] = r * t.cos();
+                b[at * N + 6 * module + j] = 1.0;
+                c[(6 * module + i) * q + at] = 1e3 * rng.normal();
+                c[(6 * module + i) * q + at + 1] = 1e3 * rng.normal();
+                at += 2;
+            }
+        }
+    }
+    (a, b, c, q)
+}
+
+fn campaign(c: &mut Criterion) {
+    let case = case();
+    let mut rng = Rng(11);
+    let kernel = paper_kernel(&case);
+    // Block-diagonal mass, damping and hydrostatics, modules chained by springs.
+    let block = |m: &[f64], scale: f64| {
+        let mut full = vec![0.0; N * N];
+        for module in 0..5 {
+            for i in 0..6 {
+                for j in 0..6 {
+                    full[(6 * module + i) * N + 6 * module + j] = scale * m[i * N + j];
+                }
+            }
+        }
+        full
+    };
+    let (mass, damping) = (block(&case.mass, 1.0), block(&case.damping, 1.0));
+    let mut stiffness = block(&case.stiffness, 1.0);
+    for joint in 0..4 {
+        for d in 0..6 {
+            let (p, q) = (6 * joint + d, 6 * (joint + 1) + d);
+            stiffness[p * N + p] += 1e8;
+            stiffness[q * N + q] += 1e8;
+            stiffness[p * N + q] -= 1e8;
+            stiffness[q * N + p] -= 1e8;
+        }
+    }
+    // Connector loads: per joint 6 outputs, each of 3 DOF of either module.
+    let mut outputs = vec![0.0; 24 * N];
+    for joint in 0..4 {
+        for o in 0..6 {
+            for d in [o, (o + 1) % 6, (o + 2) % 6] {
+                outputs[(6 * joint + o) * N + 6 * joint + d] = 1e8;
+                outputs[(6 * joint + o) * N + 6 * (joint + 1) + d] = -1e8;
+            }
+        }
+    }
+    let (a, b, c_fit, q) = paper_fit(&mut rng);
+    let omega: Vec<f64> = (0..50).map(|j| 0.3 + 0.025 * j as f64).collect();
+    let real: Vec<f64> = (0..50 * N).map(|_| 1e5 * rng.normal()).collect();
+    let imag: Vec<f64> = (0..50 * N).map(|_| 1e5 * rng.normal()).collect();
+    let harmonics = Harmonics {
+        omega: &omega,
+        real: &real,
+        imag: &imag,
+    };
+    let (square, lags, out, (qa, qb, qc)) =
+        ([N, N], [N_LAGS, N, N], [24, N], ([q, q], [q, N], [N, q]));
+    let fit = [
+        ArrayView::new(&a, &qa),
+        ArrayView::new(&b, &qb),
+        ArrayView::new(&c_fit, &qc),
+    ];
+    let cancel = AtomicBool::new(false);
+    let mut group = c.benchmark_group("campaign");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(10));
+    for (name, state_space) in [("state_space_step", Some(fit)), ("convolution_step", None)] {
+        let inputs = ModelInputs {
+            mass: ArrayView::new(&mass, &square),
+            stiffness: ArrayView::new(&stiffness, &square),
+            dt: DT,
+            damping: Some(ArrayView::new(&damping, &square)),
+            kernel: Some(ArrayView::new(&kernel, &lags)),
+            output_displacement: Some(ArrayView::new(&outputs, &out)),
+            output_velocity: None,
+            scheme: Scheme::newmark(0.25, 0.5).unwrap(),
+            memory_block: 0,
+            state_space,
+        };
+        let model = Model::new(&inputs).unwrap();
+        let seed = |n_steps: usize| {
+            let schedule = Schedule {
+                n_steps,
+                ramp: 20.0,
+                discard: 0,
+                extra: None,
+                peaks: 10,
+            };
+            let start = Instant::now();
+            black_box(run_seed(&model, &schedule, &harmonics, false, &cancel).unwrap());
+            start.elapsed()
+        };
+        let (short, long) = (1300, 5300);
+        group.bench_function(name, |bencher| {
+            bencher.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for _ in 0..iters {
+                    total += seed(long).saturating_sub(seed(short)) / (long - short) as u32;
+                }
+                total
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, memory, paper_memory, run, campaign);
 criterion_main!(benches);
