@@ -154,112 +154,115 @@ impl Mode {
             output: block.outputs[0],
         })
     }
+
+    /// `[a11, a21, b1, c1, c2]` if the mode is a damped rotation,
+    /// `a = [[a11, -a21], [a21, a11]]`, `b2 = 0` (the modal form of a complex
+    /// pole pair, and a one-state mode: its second state stays zero).
+    fn rotation(&self) -> Option<[f64; 5]> {
+        let [a11, a12, a21, a22, b1, b2, c1, c2] = self.coefficients;
+        let one_state = a12 == 0.0 && a21 == 0.0 && a22 == 0.0 && c2 == 0.0;
+        let turning = a11 == a22 && a12 == -a21;
+        (b2 == 0.0 && (one_state || turning)).then_some([a11, a21, b1, c1, c2])
+    }
 }
 
-/// The modes stepped [`LANES`] at a time. Modes with the same input and output
-/// form a channel; the channels, most modes first, are dealt into groups of
-/// [`LANES`], one a lane, and a group stores its channels' modes row by row
-/// (a channel short of modes padded with zero ones, which stay zero). A row is
-/// then one vector operation per coefficient, the input is one gathered
-/// vector per group, and each lane sums its channel's history in a register
-/// while the states are updated; only the channel sums are scattered to the
-/// outputs. A step reads the coefficients once, in order.
-#[derive(Debug, Clone, Default)]
-struct Modes {
+/// Modes of `K` coefficients (the last two `c1, c2`) stepped [`LANES`] at a
+/// time. Modes with the same input and output form a channel; the channels,
+/// most modes first, are dealt into groups of [`LANES`], one a lane, and a
+/// group stores its channels' modes row by row (a channel short of modes
+/// padded with zero ones, which stay zero). A row is then one vector
+/// operation per coefficient, the input is one gathered vector per group, and
+/// each lane sums its channel's history in a register while the states are
+/// updated; only the channel sums are scattered to the outputs. A step reads
+/// the coefficients once, in order.
+#[derive(Debug, Clone)]
+struct Groups<const K: usize> {
     /// Per group: its number of rows (the modes of its first channel).
     rows: Vec<usize>,
-    /// Per group and row, lane-wise: `[a11, a12, a21, a22, b1, b2, c1, c2]`.
-    coefficients: Vec<[Lanes; 8]>,
+    /// Per group and row, lane-wise.
+    coefficients: Vec<[Lanes; K]>,
     /// Per group and row, lane-wise: `[z1, z2]`.
     state: Vec<[Lanes; 2]>,
     /// Per lane (channel): input and output (zero on the padding lanes).
     input: Vec<usize>,
     output: Vec<usize>,
-    /// Number of modes, and of channels (lanes past it are padding).
-    count: usize,
+    /// Number of channels (lanes past it are padding).
     channels: usize,
     /// Per lane: the channel's `sum c1 z1 + c2 z2` after the last push.
     history: Vec<f64>,
 }
 
-impl Modes {
-    fn new(modes: &[Mode]) -> Self {
-        let mut channels: Vec<Vec<&Mode>> = Vec::new();
-        for mode in modes {
-            let same = |c: &Vec<&Mode>| c[0].input == mode.input && c[0].output == mode.output;
-            match channels.iter_mut().find(|c| same(c)) {
-                Some(channel) => channel.push(mode),
-                None => channels.push(vec![mode]),
+impl<const K: usize> Groups<K> {
+    /// From `(coefficients, input, output)` per mode.
+    fn new(modes: &[([f64; K], usize, usize)]) -> Self {
+        let mut channels: Vec<Vec<&[f64; K]>> = Vec::new();
+        let mut ends: Vec<(usize, usize)> = Vec::new();
+        for (coefficients, input, output) in modes {
+            match ends.iter().position(|&end| end == (*input, *output)) {
+                Some(c) => channels[c].push(coefficients),
+                None => {
+                    channels.push(vec![coefficients]);
+                    ends.push((*input, *output));
+                }
             }
         }
-        channels.sort_by_key(|c| std::cmp::Reverse(c.len())); // stable: ties keep their order
-        let mut layout = Self {
-            count: modes.len(),
+        let mut order: Vec<usize> = (0..channels.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(channels[c].len())); // stable
+        let mut groups = Self {
+            rows: Vec::new(),
+            coefficients: Vec::new(),
+            state: Vec::new(),
+            input: Vec::new(),
+            output: Vec::new(),
             channels: channels.len(),
-            ..Self::default()
+            history: Vec::new(),
         };
-        for group in channels.chunks(LANES) {
-            let rows = group[0].len();
-            layout.rows.push(rows);
+        for group in order.chunks(LANES) {
+            let rows = channels[group[0]].len();
+            groups.rows.push(rows);
             for r in 0..rows {
-                let mut row = [Lanes::ZERO; 8];
-                for (l, channel) in group.iter().enumerate() {
-                    if let Some(mode) = channel.get(r) {
-                        for (k, &value) in mode.coefficients.iter().enumerate() {
+                let mut row = [Lanes::ZERO; K];
+                for (l, &c) in group.iter().enumerate() {
+                    if let Some(mode) = channels[c].get(r) {
+                        for (k, &value) in mode.iter().enumerate() {
                             row[k].0[l] = value;
                         }
                     }
                 }
-                layout.coefficients.push(row);
-                layout.state.push([Lanes::ZERO; 2]);
+                groups.coefficients.push(row);
+                groups.state.push([Lanes::ZERO; 2]);
             }
             for l in 0..LANES {
-                let (input, output) = group.get(l).map_or((0, 0), |c| (c[0].input, c[0].output));
-                layout.input.push(input);
-                layout.output.push(output);
+                let (input, output) = group.get(l).map_or((0, 0), |&c| ends[c]);
+                groups.input.push(input);
+                groups.output.push(output);
             }
         }
-        layout.history = vec![0.0; layout.input.len()];
-        layout
+        groups.history = vec![0.0; groups.input.len()];
+        groups
     }
 
-    /// `z <- A z + B v`, and each channel's history from the new states.
-    fn push(&mut self, v: &[f64]) {
-        let Self {
-            rows,
-            coefficients,
-            state,
-            input,
-            history,
-            ..
-        } = self;
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                let mut at = 0;
-                for ((&rows, input), history) in rows
-                    .iter()
-                    .zip(input.chunks_exact(LANES))
-                    .zip(history.chunks_exact_mut(LANES))
-                {
-                    let u = Lanes(std::array::from_fn(|l| v[input[l]]));
-                    let mut sum = Lanes::ZERO;
-                    for (&row, z) in coefficients[at..at + rows]
-                        .iter()
-                        .zip(&mut state[at..at + rows])
-                    {
-                        let [a11, a12, a21, a22, b1, b2, c1, c2] = row;
-                        let [x1, x2] = *z;
-                        let z1 = a11 * x1 + a12 * x2 + b1 * u;
-                        let z2 = a21 * x1 + a22 * x2 + b2 * u;
-                        sum = sum + (c1 * z1 + c2 * z2);
-                        *z = [z1, z2];
-                    }
-                    history.copy_from_slice(&sum.0);
-                    at += rows;
-                }
-            },
-        );
+    /// `z <- update(coefficients, z, u)` (`u` the inputs), and each channel's
+    /// history from the new states.
+    #[inline(always)]
+    fn push(&mut self, v: &[f64], update: impl Fn(&[Lanes; K], [Lanes; 2], Lanes) -> [Lanes; 2]) {
+        let mut at = 0;
+        let lanes = self
+            .input
+            .chunks_exact(LANES)
+            .zip(self.history.chunks_exact_mut(LANES));
+        for (&rows, (input, history)) in self.rows.iter().zip(lanes) {
+            let u = Lanes(std::array::from_fn(|l| v[input[l]]));
+            let mut sum = Lanes::ZERO;
+            let states = &mut self.state[at..at + rows];
+            for (row, z) in self.coefficients[at..at + rows].iter().zip(states) {
+                let [z1, z2] = update(row, *z, u);
+                sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
+                *z = [z1, z2];
+            }
+            history.copy_from_slice(&sum.0);
+            at += rows;
+        }
     }
 
     fn add_history(&self, out: &mut [f64]) {
@@ -267,6 +270,55 @@ impl Modes {
         for (&h, &i) in lanes {
             out[i] += h;
         }
+    }
+}
+
+/// The modes: damped rotations with 5 coefficients a mode (the modal form of
+/// a per-entry fit), any other with 8.
+#[derive(Debug, Clone)]
+struct Modes {
+    count: usize,
+    rotations: Groups<5>,
+    general: Groups<8>,
+}
+
+impl Modes {
+    fn new(modes: &[Mode]) -> Self {
+        let (mut rotations, mut general) = (Vec::new(), Vec::new());
+        for mode in modes {
+            match mode.rotation() {
+                Some(rotation) => rotations.push((rotation, mode.input, mode.output)),
+                None => general.push((mode.coefficients, mode.input, mode.output)),
+            }
+        }
+        Self {
+            count: modes.len(),
+            rotations: Groups::new(&rotations),
+            general: Groups::new(&general),
+        }
+    }
+
+    /// `z <- A z + B v`, and each channel's history from the new states (the
+    /// same operations either way: `-a21 x2` is `a12 x2`, and `b2 u` is zero).
+    fn push(&mut self, v: &[f64]) {
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                self.rotations
+                    .push(v, |&[a11, a21, b1, _, _], [x1, x2], u| {
+                        [a11 * x1 - a21 * x2 + b1 * u, a21 * x1 + a11 * x2]
+                    });
+                self.general
+                    .push(v, |&[a11, a12, a21, a22, b1, b2, _, _], [x1, x2], u| {
+                        [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
+                    });
+            },
+        );
+    }
+
+    fn add_history(&self, out: &mut [f64]) {
+        self.rotations.add_history(out);
+        self.general.add_history(out);
     }
 }
 
@@ -378,18 +430,19 @@ mod tests {
 
     #[test]
     fn modes_in_lane_groups_give_the_dense_products() {
-        // 13 channels (two groups of eight lanes) of 1 to 6 modes, one- and
-        // two-state, on 4 inputs and outputs, dealt in no particular order.
+        // 13 channels of 1 to 6 modes (one-state, rotations, general 2 x 2: two
+        // groups of eight lanes of each kind), on 4 inputs and outputs, dealt
+        // in no particular order.
         let n = 4;
         let mut blocks: Vec<(usize, usize, Vec<f64>)> = Vec::new(); // (input, output, 2 x 2 a)
         for channel in 0..13 {
             for mode in 0..1 + (channel * 5) % 6 {
                 let r = 0.9 - 0.01 * (channel + mode) as f64;
                 let t = 0.1 + 0.05 * mode as f64;
-                let a = if (channel + mode) % 3 == 0 {
-                    vec![r]
-                } else {
-                    vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()]
+                let a = match (channel + mode) % 3 {
+                    0 => vec![r],
+                    1 => vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
+                    _ => vec![r, 0.1 * t, -0.2 * t, 0.9 * r],
                 };
                 blocks.push((channel % n, (channel / n) % n, a));
             }
