@@ -6,7 +6,7 @@ use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::memory::StateSpaceView;
 use crate::scheme::Scheme;
-use crate::sparse::SparseRows;
+use crate::sparse::SparseLanes;
 use crate::stepper::System;
 
 /// The parts of a run that do not depend on its forcing, as borrowed row-major arrays.
@@ -51,8 +51,8 @@ pub struct Model<'a> {
     damping: Vec<f64>,
     kernel: Option<(&'a [f64], usize)>,
     /// `D` and `E` of `y = D x + E v`, by their nonzeros.
-    output_displacement: Option<SparseRows>,
-    output_velocity: Option<SparseRows>,
+    output_displacement: Option<SparseLanes>,
+    output_velocity: Option<SparseLanes>,
 }
 
 impl<'a> Model<'a> {
@@ -102,7 +102,7 @@ impl<'a> Model<'a> {
         };
         let mut n_outputs = None;
         let mut output_matrix =
-            |view: Option<ArrayView<'a>>, name: &'static str| -> Result<Option<SparseRows>> {
+            |view: Option<ArrayView<'a>>, name: &'static str| -> Result<Option<SparseLanes>> {
                 let Some(d) = view else { return Ok(None) };
                 let rows = *n_outputs.get_or_insert(d.shape.first().copied().unwrap_or(0));
                 d.check(
@@ -110,7 +110,7 @@ impl<'a> Model<'a> {
                     &[Some(rows), Some(n)],
                     &format!("(n_outputs, {n}), n_outputs the same for both output matrices"),
                 )?;
-                Ok(Some(SparseRows::new(d.data, n)))
+                Ok(Some(SparseLanes::new(d.data, n)))
             };
         let state_space = match inputs.state_space {
             None => None,

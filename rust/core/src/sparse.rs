@@ -1,46 +1,61 @@
-//! A matrix kept as its nonzeros row by row (compressed sparse rows), for
+//! A matrix kept as its nonzero columns per block of [`LANES`] rows, for
 //! products with few nonzeros a row: a connector load reads the 12 DOF of the
 //! two modules it joins, and the output matrices of a chain of modules are
 //! mostly zeros.
 
-/// The nonzeros of a row-major `rows x cols` matrix, row by row, in column order.
+use crate::simd::{LANES, Lanes};
+
+/// The nonzero columns of a row-major `rows x cols` matrix, block of
+/// [`LANES`] rows by block: for each block, the columns with a nonzero in it,
+/// in order, each with the block's [`LANES`] entries (zero past `rows`).
 #[derive(Debug, Clone)]
-pub(crate) struct SparseRows {
-    /// Row `i`'s nonzeros are `columns[starts[i]..starts[i + 1]]` and the same of `values`.
+pub(crate) struct SparseLanes {
+    /// Block `b`'s columns are `columns[starts[b]..starts[b + 1]]`, and the same of `values`.
     starts: Vec<usize>,
     columns: Vec<usize>,
-    values: Vec<f64>,
+    values: Vec<Lanes>,
 }
 
-impl SparseRows {
+impl SparseLanes {
     /// From `data`, row-major with rows of `cols` entries.
     pub(crate) fn new(data: &[f64], cols: usize) -> Self {
+        let rows: Vec<&[f64]> = data.chunks_exact(cols.max(1)).collect();
         let mut sparse = Self {
             starts: vec![0],
             columns: Vec::new(),
             values: Vec::new(),
         };
-        for row in data.chunks_exact(cols.max(1)) {
-            for (k, &value) in row.iter().enumerate().filter(|(_, value)| **value != 0.0) {
-                sparse.columns.push(k);
-                sparse.values.push(value);
+        for block in rows.chunks(LANES) {
+            for k in 0..cols {
+                let column = Lanes(std::array::from_fn(|l| block.get(l).map_or(0.0, |r| r[k])));
+                if column != Lanes::ZERO {
+                    sparse.columns.push(k);
+                    sparse.values.push(column);
+                }
             }
             sparse.starts.push(sparse.columns.len());
         }
         sparse
     }
 
-    /// `y += A x`, each row's terms added to `y_i` in column order.
+    /// `y += A x`, each `y_i` adding its row's terms in column order (the
+    /// zeros of a column kept for the others in its block add nothing).
     pub(crate) fn add_product(&self, x: &[f64], y: &mut [f64]) {
-        for (i, y) in y.iter_mut().enumerate() {
-            let range = self.starts[i]..self.starts[i + 1];
-            let terms = self.columns[range.clone()].iter().zip(&self.values[range]);
-            let mut sum = *y;
-            for (&k, &a) in terms {
-                sum += a * x[k];
-            }
-            *y = sum;
-        }
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                for (b, y) in y.chunks_mut(LANES).enumerate() {
+                    let mut sum = Lanes::ZERO;
+                    sum.0[..y.len()].copy_from_slice(y);
+                    let range = self.starts[b]..self.starts[b + 1];
+                    let terms = self.columns[range.clone()].iter().zip(&self.values[range]);
+                    for (&k, &a) in terms {
+                        sum = sum + a * Lanes::splat(x[k]);
+                    }
+                    y.copy_from_slice(&sum.0[..y.len()]);
+                }
+            },
+        );
     }
 }
 
@@ -50,23 +65,27 @@ mod tests {
 
     #[test]
     fn products_match_the_dense_sums() {
-        // Every other entry zero, an empty row, and exact integer sums.
-        let (rows, cols) = (5, 7);
+        // Every other entry zero, an empty row, two blocks of rows (the second
+        // short), and sums in column order.
+        let (rows, cols) = (13, 7);
         let dense: Vec<f64> = (0..rows * cols)
             .map(|k| {
                 let (i, j) = (k / cols, k % cols);
                 if i == 2 || (i + j) % 2 == 0 {
                     0.0
                 } else {
-                    (k % 9) as f64 - 4.0
+                    (k % 9) as f64 - 4.5 + 0.01 * k as f64
                 }
             })
             .collect();
-        let x: Vec<f64> = (0..cols).map(|j| j as f64 - 3.0).collect();
+        let x: Vec<f64> = (0..cols).map(|j| (j as f64 + 0.5).sin()).collect();
         let mut y = vec![1.0; rows];
-        SparseRows::new(&dense, cols).add_product(&x, &mut y);
+        SparseLanes::new(&dense, cols).add_product(&x, &mut y);
         for i in 0..rows {
-            let want: f64 = 1.0 + (0..cols).map(|j| dense[i * cols + j] * x[j]).sum::<f64>();
+            let mut want = 1.0;
+            for j in (0..cols).filter(|&j| dense[i * cols + j] != 0.0) {
+                want += dense[i * cols + j] * x[j];
+            }
             assert_eq!(y[i], want, "row {i}");
         }
         assert_eq!(y[2], 1.0);
