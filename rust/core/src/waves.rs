@@ -9,7 +9,7 @@ use crate::campaign::Harmonics;
 use crate::simd::{LANES, Lanes};
 
 /// Steps evaluated together.
-pub(crate) const AHEAD: usize = 4;
+const AHEAD: usize = 4;
 
 /// Lane arrays of DOF summed together in registers.
 const CHUNK: usize = 4;
