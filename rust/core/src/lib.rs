@@ -22,14 +22,17 @@ pub mod array;
 mod blocked;
 pub mod campaign;
 pub mod error;
+mod matvec;
 pub mod memory;
 pub mod model;
 mod partitioned;
 pub mod scheme;
 mod simd;
 pub mod simulation;
+mod sparse;
 mod state_space;
 pub mod stepper;
+mod waves;
 
 pub use array::ArrayView;
 pub use error::{Error, Result};

@@ -7,9 +7,11 @@
 //! into the connected components of its nonzero pattern and each block keeps
 //! only the inputs its rows of `B` read and the outputs its columns of `C`
 //! feed. Blocks of one or two states with one input and one output (the modal
-//! form of a per-entry fit) are stepped together in flat arrays, in the widest
-//! SIMD the processor has; others on their own. A step costs the nonzeros of
-//! the blocks, whatever the memory length.
+//! form of a per-entry fit) are stepped together, [`LANES`] at a time in the
+//! widest SIMD the processor has; others on their own. A step costs the
+//! nonzeros of the blocks, whatever the memory length.
+
+use crate::simd::{LANES, Lanes};
 
 /// Borrowed matrices of a state-space fit: `a` (q x q), `b` (q x n), `c` (n x q), row-major.
 #[derive(Debug, Clone, Copy)]
@@ -113,28 +115,23 @@ fn diagonal_blocks(a: &[f64], q: usize) -> Vec<Vec<usize>> {
     blocks
 }
 
-/// Blocks of at most two states, one input and one output, as flat arrays:
+/// A block of at most two states with one input and one output:
 /// `z <- [[a11, a12], [a21, a22]] z + [b1, b2] v_input`, `h_output += c1 z1 + c2 z2`
 /// (a one-state block has zeros for its second state).
-#[derive(Debug, Clone, Default)]
-struct Modes {
-    a: [Vec<f64>; 4],
-    b: [Vec<f64>; 2],
-    c: [Vec<f64>; 2],
-    input: Vec<usize>,
-    output: Vec<usize>,
-    z: [Vec<f64>; 2],
-    /// Scratch: the inputs gathered, the outputs before they are added.
-    gathered: Vec<f64>,
-    contribution: Vec<f64>,
+#[derive(Debug, Clone, Copy)]
+struct Mode {
+    /// `[a11, a12, a21, a22, b1, b2, c1, c2]`.
+    coefficients: [f64; 8],
+    input: usize,
+    output: usize,
 }
 
-impl Modes {
-    /// Takes `block` if it has this shape.
-    fn take(&mut self, block: &Block) -> bool {
+impl Mode {
+    /// `block` as a mode, if it has this shape.
+    fn of(block: &Block) -> Option<Self> {
         let q = block.states;
         if q > 2 || block.inputs.len() != 1 || block.outputs.len() != 1 {
-            return false;
+            return None;
         }
         let at = |m: &[f64], i: usize| if i < m.len() { m[i] } else { 0.0 };
         let a = if q == 2 {
@@ -142,60 +139,186 @@ impl Modes {
         } else {
             [block.a[0], 0.0, 0.0, 0.0]
         };
-        for (dst, value) in self.a.iter_mut().zip(a) {
-            dst.push(value);
-        }
-        self.b[0].push(block.b[0]);
-        self.b[1].push(at(&block.b, 1));
-        self.c[0].push(block.c[0]);
-        self.c[1].push(at(&block.c, 1));
-        self.input.push(block.inputs[0]);
-        self.output.push(block.outputs[0]);
-        self.z[0].push(0.0);
-        self.z[1].push(0.0);
-        self.gathered.push(0.0);
-        self.contribution.push(0.0);
-        true
+        Some(Self {
+            coefficients: [
+                a[0],
+                a[1],
+                a[2],
+                a[3],
+                block.b[0],
+                at(&block.b, 1),
+                block.c[0],
+                at(&block.c, 1),
+            ],
+            input: block.inputs[0],
+            output: block.outputs[0],
+        })
     }
 
+    /// `[a11, a21, b1, c1, c2]` if the mode is a damped rotation,
+    /// `a = [[a11, -a21], [a21, a11]]`, `b2 = 0` (the modal form of a complex
+    /// pole pair, and a one-state mode: its second state stays zero).
+    fn rotation(&self) -> Option<[f64; 5]> {
+        let [a11, a12, a21, a22, b1, b2, c1, c2] = self.coefficients;
+        let one_state = a12 == 0.0 && a21 == 0.0 && a22 == 0.0 && c2 == 0.0;
+        let turning = a11 == a22 && a12 == -a21;
+        (b2 == 0.0 && (one_state || turning)).then_some([a11, a21, b1, c1, c2])
+    }
+}
+
+/// Modes of `K` coefficients (the last two `c1, c2`) stepped [`LANES`] at a
+/// time. Modes with the same input and output form a channel; the channels,
+/// most modes first, are dealt into groups of [`LANES`], one a lane, and a
+/// group stores its channels' modes row by row (a channel short of modes
+/// padded with zero ones, which stay zero). A row is then one vector
+/// operation per coefficient, the input is one gathered vector per group, and
+/// each lane sums its channel's history in a register while the states are
+/// updated; only the channel sums are scattered to the outputs. A step reads
+/// the coefficients once, in order.
+#[derive(Debug, Clone)]
+struct Groups<const K: usize> {
+    /// Per group: its number of rows (the modes of its first channel).
+    rows: Vec<usize>,
+    /// Per group and row, lane-wise.
+    coefficients: Vec<[Lanes; K]>,
+    /// Per group and row, lane-wise: `[z1, z2]`.
+    state: Vec<[Lanes; 2]>,
+    /// Per lane (channel): input and output (zero on the padding lanes).
+    input: Vec<usize>,
+    output: Vec<usize>,
+    /// Number of channels (lanes past it are padding).
+    channels: usize,
+    /// Per lane: the channel's `sum c1 z1 + c2 z2` after the last push.
+    history: Vec<f64>,
+}
+
+impl<const K: usize> Groups<K> {
+    /// From `(coefficients, input, output)` per mode.
+    fn new(modes: &[([f64; K], usize, usize)]) -> Self {
+        let mut channels: Vec<Vec<&[f64; K]>> = Vec::new();
+        let mut ends: Vec<(usize, usize)> = Vec::new();
+        for (coefficients, input, output) in modes {
+            match ends.iter().position(|&end| end == (*input, *output)) {
+                Some(c) => channels[c].push(coefficients),
+                None => {
+                    channels.push(vec![coefficients]);
+                    ends.push((*input, *output));
+                }
+            }
+        }
+        let mut order: Vec<usize> = (0..channels.len()).collect();
+        order.sort_by_key(|&c| std::cmp::Reverse(channels[c].len())); // stable
+        let mut groups = Self {
+            rows: Vec::new(),
+            coefficients: Vec::new(),
+            state: Vec::new(),
+            input: Vec::new(),
+            output: Vec::new(),
+            channels: channels.len(),
+            history: Vec::new(),
+        };
+        for group in order.chunks(LANES) {
+            let rows = channels[group[0]].len();
+            groups.rows.push(rows);
+            for r in 0..rows {
+                let mut row = [Lanes::ZERO; K];
+                for (l, &c) in group.iter().enumerate() {
+                    if let Some(mode) = channels[c].get(r) {
+                        for (k, &value) in mode.iter().enumerate() {
+                            row[k].0[l] = value;
+                        }
+                    }
+                }
+                groups.coefficients.push(row);
+                groups.state.push([Lanes::ZERO; 2]);
+            }
+            for l in 0..LANES {
+                let (input, output) = group.get(l).map_or((0, 0), |&c| ends[c]);
+                groups.input.push(input);
+                groups.output.push(output);
+            }
+        }
+        groups.history = vec![0.0; groups.input.len()];
+        groups
+    }
+
+    /// `z <- update(coefficients, z, u)` (`u` the inputs), and each channel's
+    /// history from the new states.
+    #[inline(always)]
+    fn push(&mut self, v: &[f64], update: impl Fn(&[Lanes; K], [Lanes; 2], Lanes) -> [Lanes; 2]) {
+        let mut at = 0;
+        let lanes = self
+            .input
+            .chunks_exact(LANES)
+            .zip(self.history.chunks_exact_mut(LANES));
+        for (&rows, (input, history)) in self.rows.iter().zip(lanes) {
+            let u = Lanes(std::array::from_fn(|l| v[input[l]]));
+            let mut sum = Lanes::ZERO;
+            let states = &mut self.state[at..at + rows];
+            for (row, z) in self.coefficients[at..at + rows].iter().zip(states) {
+                let [z1, z2] = update(row, *z, u);
+                sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
+                *z = [z1, z2];
+            }
+            history.copy_from_slice(&sum.0);
+            at += rows;
+        }
+    }
+
+    fn add_history(&self, out: &mut [f64]) {
+        let lanes = self.history.iter().zip(&self.output).take(self.channels);
+        for (&h, &i) in lanes {
+            out[i] += h;
+        }
+    }
+}
+
+/// The modes: damped rotations with 5 coefficients a mode (the modal form of
+/// a per-entry fit), any other with 8.
+#[derive(Debug, Clone)]
+struct Modes {
+    count: usize,
+    rotations: Groups<5>,
+    general: Groups<8>,
+}
+
+impl Modes {
+    fn new(modes: &[Mode]) -> Self {
+        let (mut rotations, mut general) = (Vec::new(), Vec::new());
+        for mode in modes {
+            match mode.rotation() {
+                Some(rotation) => rotations.push((rotation, mode.input, mode.output)),
+                None => general.push((mode.coefficients, mode.input, mode.output)),
+            }
+        }
+        Self {
+            count: modes.len(),
+            rotations: Groups::new(&rotations),
+            general: Groups::new(&general),
+        }
+    }
+
+    /// `z <- A z + B v`, and each channel's history from the new states (the
+    /// same operations either way: `-a21 x2` is `a12 x2`, and `b2 u` is zero).
     fn push(&mut self, v: &[f64]) {
-        for (g, &j) in self.gathered.iter_mut().zip(&self.input) {
-            *g = v[j];
-        }
-        let count = self.gathered.len();
-        let [a11, a12, a21, a22] = self.a.each_ref().map(|x| &x[..count]);
-        let [b1, b2] = self.b.each_ref().map(|x| &x[..count]);
-        let u = &self.gathered[..count];
-        let [z1, z2] = &mut self.z;
-        let (z1, z2) = (&mut z1[..count], &mut z2[..count]);
         crate::simd::widest(
             #[inline(always)]
             || {
-                for m in 0..count {
-                    let (x1, x2) = (z1[m], z2[m]);
-                    z1[m] = a11[m] * x1 + a12[m] * x2 + b1[m] * u[m];
-                    z2[m] = a21[m] * x1 + a22[m] * x2 + b2[m] * u[m];
-                }
+                self.rotations
+                    .push(v, |&[a11, a21, b1, _, _], [x1, x2], u| {
+                        [a11 * x1 - a21 * x2 + b1 * u, a21 * x1 + a11 * x2]
+                    });
+                self.general
+                    .push(v, |&[a11, a12, a21, a22, b1, b2, _, _], [x1, x2], u| {
+                        [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
+                    });
             },
         );
     }
 
-    fn add_history(&mut self, out: &mut [f64]) {
-        let count = self.contribution.len();
-        let [c1, c2] = self.c.each_ref().map(|x| &x[..count]);
-        let [z1, z2] = self.z.each_ref().map(|x| &x[..count]);
-        let y = &mut self.contribution[..count];
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                for m in 0..count {
-                    y[m] = c1[m] * z1[m] + c2[m] * z2[m];
-                }
-            },
-        );
-        for (&y, &i) in self.contribution.iter().zip(&self.output) {
-            out[i] += y;
-        }
+    fn add_history(&self, out: &mut [f64]) {
+        self.rotations.add_history(out);
+        self.general.add_history(out);
     }
 }
 
@@ -211,15 +334,21 @@ impl StateSpaceMemory {
     /// n x n, for the implicit current-step term); starts from `v0`.
     pub fn new(fit: StateSpaceView<'_>, k0: &[f64], dt: f64, v0: &[f64]) -> Self {
         let n = v0.len();
-        let mut modes = Modes::default();
+        let mut modes = Vec::new();
         let blocks = diagonal_blocks(fit.a, fit.states)
             .iter()
             .map(|rows| Block::new(&fit, n, rows))
-            .filter(|block| !modes.take(block))
+            .filter(|block| match Mode::of(block) {
+                Some(mode) => {
+                    modes.push(mode);
+                    false
+                }
+                None => true,
+            })
             .collect();
         let mut memory = Self {
             k0: k0.iter().map(|&s| dt * s).collect(),
-            modes,
+            modes: Modes::new(&modes),
             blocks,
         };
         // v_0 is the integral's lower end: the trapezoid's half weight, always.
@@ -232,7 +361,7 @@ impl StateSpaceMemory {
     /// together, and the sizes of the other diagonal blocks of `A`.
     pub fn block_sizes(&self) -> (usize, Vec<usize>) {
         (
-            self.modes.input.len(),
+            self.modes.count,
             self.blocks.iter().map(|b| b.states).collect(),
         )
     }
@@ -295,6 +424,76 @@ mod tests {
                     let want: f64 = (0..3).map(|s| c[i * 3 + s] * z[s]).sum();
                     assert!((got[i] - want).abs() <= 1e-14 * (1.0 + want.abs()));
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn modes_in_lane_groups_give_the_dense_products() {
+        // 13 channels of 1 to 6 modes (one-state, rotations, general 2 x 2: two
+        // groups of eight lanes of each kind), on 4 inputs and outputs, dealt
+        // in no particular order.
+        let n = 4;
+        let mut blocks: Vec<(usize, usize, Vec<f64>)> = Vec::new(); // (input, output, 2 x 2 a)
+        for channel in 0..13 {
+            for mode in 0..1 + (channel * 5) % 6 {
+                let r = 0.9 - 0.01 * (channel + mode) as f64;
+                let t = 0.1 + 0.05 * mode as f64;
+                let a = match (channel + mode) % 3 {
+                    0 => vec![r],
+                    1 => vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
+                    _ => vec![r, 0.1 * t, -0.2 * t, 0.9 * r],
+                };
+                blocks.push((channel % n, (channel / n) % n, a));
+            }
+        }
+        blocks.reverse();
+        let q: usize = blocks
+            .iter()
+            .map(|(_, _, a)| if a.len() == 1 { 1 } else { 2 })
+            .sum();
+        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
+        let mut at = 0;
+        for (k, (input, output, block)) in blocks.iter().enumerate() {
+            let size = if block.len() == 1 { 1 } else { 2 };
+            for r in 0..size {
+                for s in 0..size {
+                    a[(at + r) * q + at + s] = block[r * size + s];
+                }
+                b[(at + r) * n + input] = 1.0 + 0.1 * (k + r) as f64;
+                c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
+            }
+            at += size;
+        }
+        let fit = StateSpaceView {
+            a: &a,
+            b: &b,
+            c: &c,
+            states: q,
+        };
+        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n * n], 0.1, &vec![0.0; n]);
+        assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
+        let mut z = vec![0.0; q];
+        for step in 0..50 {
+            let v: Vec<f64> = (0..n)
+                .map(|j| (0.7 * step as f64 + j as f64).sin())
+                .collect();
+            memory.push(&v);
+            z = (0..q)
+                .map(|r| {
+                    (0..q).map(|s| a[r * q + s] * z[s]).sum::<f64>()
+                        + (0..n).map(|j| b[r * n + j] * v[j]).sum::<f64>()
+                })
+                .collect();
+            let mut got = vec![0.0; n];
+            memory.history(&mut got);
+            for i in 0..n {
+                let want: f64 = (0..q).map(|s| c[i * q + s] * z[s]).sum();
+                let scale: f64 = (0..q).map(|s| (c[i * q + s] * z[s]).abs()).sum();
+                assert!(
+                    (got[i] - want).abs() <= 1e-14 * scale,
+                    "step {step}, output {i}"
+                );
             }
         }
     }

@@ -1,0 +1,93 @@
+//! A matrix kept as its nonzero columns per block of [`LANES`] rows, for
+//! products with few nonzeros a row: a connector load reads the 12 DOF of the
+//! two modules it joins, and the output matrices of a chain of modules are
+//! mostly zeros.
+
+use crate::simd::{LANES, Lanes};
+
+/// The nonzero columns of a row-major `rows x cols` matrix, block of
+/// [`LANES`] rows by block: for each block, the columns with a nonzero in it,
+/// in order, each with the block's [`LANES`] entries (zero past `rows`).
+#[derive(Debug, Clone)]
+pub(crate) struct SparseLanes {
+    /// Block `b`'s columns are `columns[starts[b]..starts[b + 1]]`, and the same of `values`.
+    starts: Vec<usize>,
+    columns: Vec<usize>,
+    values: Vec<Lanes>,
+}
+
+impl SparseLanes {
+    /// From `data`, row-major with rows of `cols` entries.
+    pub(crate) fn new(data: &[f64], cols: usize) -> Self {
+        let rows: Vec<&[f64]> = data.chunks_exact(cols.max(1)).collect();
+        let mut sparse = Self {
+            starts: vec![0],
+            columns: Vec::new(),
+            values: Vec::new(),
+        };
+        for block in rows.chunks(LANES) {
+            for k in 0..cols {
+                let column = Lanes(std::array::from_fn(|l| block.get(l).map_or(0.0, |r| r[k])));
+                if column != Lanes::ZERO {
+                    sparse.columns.push(k);
+                    sparse.values.push(column);
+                }
+            }
+            sparse.starts.push(sparse.columns.len());
+        }
+        sparse
+    }
+
+    /// `y += A x`, each `y_i` adding its row's terms in column order (the
+    /// zeros of a column kept for the others in its block add nothing).
+    pub(crate) fn add_product(&self, x: &[f64], y: &mut [f64]) {
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                for (b, y) in y.chunks_mut(LANES).enumerate() {
+                    let mut sum = Lanes::ZERO;
+                    sum.0[..y.len()].copy_from_slice(y);
+                    let range = self.starts[b]..self.starts[b + 1];
+                    let terms = self.columns[range.clone()].iter().zip(&self.values[range]);
+                    for (&k, &a) in terms {
+                        sum = sum + a * Lanes::splat(x[k]);
+                    }
+                    y.copy_from_slice(&sum.0[..y.len()]);
+                }
+            },
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn products_match_the_dense_sums() {
+        // Every other entry zero, an empty row, two blocks of rows (the second
+        // short), and sums in column order.
+        let (rows, cols) = (13, 7);
+        let dense: Vec<f64> = (0..rows * cols)
+            .map(|k| {
+                let (i, j) = (k / cols, k % cols);
+                if i == 2 || (i + j) % 2 == 0 {
+                    0.0
+                } else {
+                    (k % 9) as f64 - 4.5 + 0.01 * k as f64
+                }
+            })
+            .collect();
+        let x: Vec<f64> = (0..cols).map(|j| (j as f64 + 0.5).sin()).collect();
+        let mut y = vec![1.0; rows];
+        SparseLanes::new(&dense, cols).add_product(&x, &mut y);
+        for i in 0..rows {
+            let mut want = 1.0;
+            for j in (0..cols).filter(|&j| dense[i * cols + j] != 0.0) {
+                want += dense[i * cols + j] * x[j];
+            }
+            assert_eq!(y[i], want, "row {i}");
+        }
+        assert_eq!(y[2], 1.0);
+    }
+}
