@@ -197,7 +197,29 @@ pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'
     }
     if let Some((_, offset)) = schedule.offset {
         let n_out = model.n_outputs;
-        offset.check("offset", &[None, Some(n_out)], &format!("(m, {n_out})"))?;
+        offset.check(
+            "offset_output",
+            &[None, Some(n_out)],
+            &format!("(m, {n_out})"),
+        )?;
+    }
+    if schedule.peaks > schedule.n_steps / 2 {
+        return Err(Error::Parameter {
+            argument: "peaks",
+            expected: "at most n_steps / 2 (a cycle takes two steps or more)",
+            value: schedule.peaks as f64,
+        });
+    }
+    if schedule
+        .n_steps
+        .checked_mul(model.n_outputs.max(1))
+        .is_none()
+    {
+        return Err(Error::Parameter {
+            argument: "n_steps",
+            expected: "a record whose outputs can be counted",
+            value: schedule.n_steps as f64,
+        });
     }
     let n_c = harmonics.omega.len();
     let omega_shape = [n_c];
@@ -257,7 +279,17 @@ pub fn run_seed(
     let mut stepper = Stepper::new(&model.system(), model.scheme, &zeros, &zeros, &force)?;
     let mut stats = Running::new(n_out, schedule.peaks);
     let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
-    let mut history = Vec::with_capacity(if record { schedule.n_steps * n_out } else { 0 });
+    let mut history = Vec::new();
+    if record {
+        let samples = schedule.n_steps * n_out;
+        history
+            .try_reserve_exact(samples)
+            .map_err(|_| Error::Parameter {
+                argument: "record",
+                expected: "an output history that fits in memory (samples)",
+                value: samples as f64,
+            })?;
+    }
     let (mut y, mut shifted) = (vec![0.0; n_out], vec![0.0; n_out]);
     for step in 0..schedule.n_steps {
         if step > 0 {

@@ -3,8 +3,9 @@
 //! The wheel is built for baseline x86-64 (SSE2); [`widest`] runs a closure
 //! compiled again with AVX-512F or AVX2 enabled when the processor has them.
 //! The loops it is used on are elementwise (no reductions across lanes, no
-//! fused multiply-add, which Rust never forms by itself), so every path gives
-//! bitwise the same result.
+//! fused multiply-add, which Rust never forms by itself; scalar work inside,
+//! such as libm's `sin_cos` or a test, is the same on every path), so every
+//! path gives bitwise the same result.
 
 /// Width of [`Lanes`]: one AVX-512 vector of `f64`, two AVX2 ones, four SSE2
 /// ones.

@@ -10,6 +10,8 @@ use crate::simd::{LANES, Lanes};
 /// in order, each with the block's [`LANES`] entries (zero past `rows`).
 #[derive(Debug, Clone)]
 pub(crate) struct SparseLanes {
+    rows: usize,
+    cols: usize,
     /// Block `b`'s columns are `columns[starts[b]..starts[b + 1]]`, and the same of `values`.
     starts: Vec<usize>,
     columns: Vec<usize>,
@@ -21,6 +23,8 @@ impl SparseLanes {
     pub(crate) fn new(data: &[f64], cols: usize) -> Self {
         let rows: Vec<&[f64]> = data.chunks_exact(cols.max(1)).collect();
         let mut sparse = Self {
+            rows: rows.len(),
+            cols,
             starts: vec![0],
             columns: Vec::new(),
             values: Vec::new(),
@@ -41,6 +45,7 @@ impl SparseLanes {
     /// `y += A x`, each `y_i` adding its row's terms in column order (the
     /// zeros of a column kept for the others in its block add nothing).
     pub(crate) fn add_product(&self, x: &[f64], y: &mut [f64]) {
+        assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
         crate::simd::widest(
             #[inline(always)]
             || {

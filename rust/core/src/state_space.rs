@@ -7,8 +7,9 @@
 //! into the connected components of its nonzero pattern and each block keeps
 //! only the inputs its rows of `B` read and the outputs its columns of `C`
 //! feed. Blocks of one or two states with one input and one output (the modal
-//! form of a per-entry fit) are stepped together, [`LANES`] at a time in the
-//! widest SIMD the processor has; others on their own. A step costs the
+//! form of a per-entry fit) are grouped by channel (input, output), one channel
+//! a lane in groups of [`LANES`], and stepped in the widest SIMD the processor
+//! has, each lane summing its channel's history; others on their own. A step costs the
 //! nonzeros of the blocks, whatever the memory length.
 
 use crate::simd::{LANES, Lanes};
@@ -496,5 +497,107 @@ mod tests {
                 );
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod mode_layout_tests {
+    use super::*;
+
+    /// Dense reference of h = C z after z = A z + B v, for a fit built from
+    /// 1x1 / 2x2 blocks (input, output, a, b-rows).
+    fn check(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)], rotations_expected: bool) {
+        let q: usize = blocks
+            .iter()
+            .map(|(_, _, a, _)| if a.len() == 1 { 1 } else { 2 })
+            .sum();
+        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
+        let mut at = 0;
+        for (k, (input, output, block, bs)) in blocks.iter().enumerate() {
+            let size = if block.len() == 1 { 1 } else { 2 };
+            for r in 0..size {
+                for s in 0..size {
+                    a[(at + r) * q + at + s] = block[r * size + s];
+                }
+                b[(at + r) * n + input] = bs[r];
+                c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
+            }
+            at += size;
+        }
+        let fit = StateSpaceView {
+            a: &a,
+            b: &b,
+            c: &c,
+            states: q,
+        };
+        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n * n], 0.1, &vec![0.0; n]);
+        assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
+        let rot_modes: usize = memory.modes.rotations.rows.len();
+        assert_eq!(
+            rot_modes > 0,
+            rotations_expected,
+            "rotation group rows: {rot_modes}"
+        );
+        let mut z = vec![0.0; q];
+        for step in 0..60 {
+            let v: Vec<f64> = (0..n)
+                .map(|j| (0.7 * step as f64 + j as f64).sin())
+                .collect();
+            memory.push(&v);
+            z = (0..q)
+                .map(|r| {
+                    (0..q).map(|s| a[r * q + s] * z[s]).sum::<f64>()
+                        + (0..n).map(|j| b[r * n + j] * v[j]).sum::<f64>()
+                })
+                .collect();
+            let mut got = vec![0.0; n];
+            memory.history(&mut got);
+            for i in 0..n {
+                let want: f64 = (0..q).map(|s| c[i * q + s] * z[s]).sum();
+                let scale: f64 = (0..q).map(|s| (c[i * q + s] * z[s]).abs()).sum();
+                assert!(
+                    (got[i] - want).abs() <= 1e-14 * scale.max(1e-300),
+                    "step {step} out {i}: {} vs {want}",
+                    got[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn damped_rotations_with_b2_zero_take_the_two_state_rotation_path() {
+        // 2x2 damped rotations with b2 = 0 (the Groups<5> 2-state path), 11 channels.
+        let n = 5;
+        let mut blocks = Vec::new();
+        for ch in 0..11 {
+            for m in 0..1 + ch % 4 {
+                let (r, t) = (0.95 - 0.01 * m as f64, 0.2 + 0.1 * (ch + m) as f64);
+                blocks.push((
+                    ch % n,
+                    (ch * 3) % n,
+                    vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
+                    vec![1.0 + 0.1 * m as f64, 0.0],
+                ));
+            }
+        }
+        check(n, &blocks, true);
+    }
+
+    #[test]
+    fn a_single_channel_of_one_real_mode() {
+        check(1, &[(0, 0, vec![0.9], vec![1.5, 0.0])], true);
+    }
+
+    #[test]
+    fn general_two_state_modes_read_through_their_second_state() {
+        // b1 = 0, b2 != 0: input read through the second state only.
+        check(
+            2,
+            &[
+                (1, 0, vec![0.5, 0.2, -0.3, 0.7], vec![0.0, 1.0]),
+                (0, 1, vec![0.5, -0.2, 0.2, 0.5], vec![0.0, 1.0]),
+            ],
+            false,
+        );
     }
 }

@@ -114,6 +114,10 @@ impl WaveForce {
     }
 
     /// The force (N per DOF) at `step`; the steps after it come cheaper in order.
+    /// A step reached in order (by rotation) and the same step reached by a jump
+    /// (computed afresh) can differ in the last bits (1e-13 at most): results are
+    /// bitwise reproducible for the same sequence of calls, which a seed's run
+    /// always makes.
     pub(crate) fn at(&mut self, step: usize) -> &[f64] {
         let k = match self.first {
             Some(first) if (first..first + AHEAD).contains(&step) => step - first,
@@ -233,6 +237,47 @@ mod tests {
                     want += real[j * n + i] * phasors.cos[j] - imag[j * n + i] * phasors.sin[j];
                 }
                 assert_eq!(got[i], want, "step {step}, DOF {i}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod shape_tests {
+    use super::*;
+
+    #[test]
+    fn every_width_and_component_count_matches_the_plain_sum() {
+        for n in [1usize, 7, 8, 9, 16, 24, 31, 32, 33, 40, 64, 65, 70] {
+            for n_c in [0usize, 1, 2, 5] {
+                let dt = 0.07;
+                let omega: Vec<f64> = (0..n_c).map(|j| 0.3 + 0.17 * j as f64).collect();
+                let real: Vec<f64> = (0..n_c * n).map(|k| (k as f64 * 0.37).sin()).collect();
+                let imag: Vec<f64> = (0..n_c * n).map(|k| (k as f64 * 0.91).cos()).collect();
+                let h = Harmonics {
+                    omega: &omega,
+                    real: &real,
+                    imag: &imag,
+                };
+                let mut waves = WaveForce::new(&h, n, dt);
+                let mut phasors = Phasors::new(&omega, dt);
+                for step in (0..531).chain([3, 2, 1, 0, 900, 899, 901, 902, 903, 904]) {
+                    phasors.advance_to(step);
+                    let got = waves.at(step).to_vec();
+                    assert_eq!(got.len(), n);
+                    for i in 0..n {
+                        let mut want = 0.0;
+                        for j in 0..n_c {
+                            want +=
+                                real[j * n + i] * phasors.cos[j] - imag[j * n + i] * phasors.sin[j];
+                        }
+                        if step < 531 {
+                            assert_eq!(got[i], want, "n {n} n_c {n_c} step {step} dof {i}");
+                        } else {
+                            assert!((got[i] - want).abs() < 1e-12, "n {n} step {step}");
+                        }
+                    }
+                }
             }
         }
     }

@@ -331,3 +331,41 @@ fn the_offset_statistics_are_those_of_the_run_with_the_load_itself() {
     });
     assert!(moved.fold(0.0f64, f64::max) > 1e-2 * scale);
 }
+
+#[test]
+fn more_peaks_than_a_record_can_have_are_refused_naming_the_argument() {
+    let (dt, lags) = (0.05, 61);
+    let k = kernel(lags, dt);
+    let ks = [lags, N, N];
+    let model = Model::new(&model_inputs(&k, &ks, dt)).unwrap();
+    let (omega, real, imag) = harmonics(2);
+    let seed = Harmonics {
+        omega: &omega,
+        real: &real,
+        imag: &imag,
+    };
+    let schedule = Schedule {
+        n_steps: 100,
+        ramp: 0.0,
+        discard: 0,
+        extra: None,
+        offset: None,
+        peaks: 51,
+    };
+    let outcome = run_seed(&model, &schedule, &seed, false, &AtomicBool::new(false));
+    assert!(
+        matches!(
+            outcome,
+            Err(vlfs_core::Error::Parameter {
+                argument: "peaks",
+                ..
+            })
+        ),
+        "{outcome:?}"
+    );
+    let fifty = Schedule {
+        peaks: 50,
+        ..schedule
+    };
+    assert!(run_seed(&model, &fifty, &seed, false, &AtomicBool::new(false)).is_ok());
+}
