@@ -33,12 +33,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import minimize_scalar, nnls
+from scipy.optimize import nnls
 
 from ..errors import InputError
 
 #: Constraint rounds before giving up.
 MAX_ROUNDS = 60
+#: Frequencies evaluated together (the response matrices stay in cache).
+CHUNK = 4096
 #: Most frequencies the correction checks ``P`` on.
 MAX_GRID = 1 << 19
 #: Local minima of the lowest eigenvalue on the grid below this (scaled as
@@ -75,21 +77,26 @@ def basis(poles: np.ndarray, lags: int) -> np.ndarray:
 def responses(poles: np.ndarray, z: np.ndarray) -> np.ndarray:
     """``(len(z), n_coefficients)``: the frequency response ``sum_k y_k z^-k`` of
     each basis sequence (``Re p^(k-1)``, and ``Im p^(k-1)`` for a pair)."""
-    columns = []
-    for p in poles:
-        if p.imag == 0:
-            columns.append(1.0 / (z - p.real))
-        else:
-            low, high = 1.0 / (z - p), 1.0 / (z - np.conj(p))
-            columns += [0.5 * (low + high), 0.5j * (high - low)]
-    return np.array(columns).T
+    low = 1.0 / (z[:, None] - poles[None, :])
+    high = 1.0 / (z[:, None] - np.conj(poles)[None, :])
+    pair = poles.imag != 0
+    first = np.where(pair, 0.5 * (low + high), low)
+    second = 0.5j * (high - low)
+    # columns in pole order: a real pole's one, a pair's two
+    order = np.argsort(np.concatenate([2 * np.arange(poles.size), 2 * np.flatnonzero(pair) + 1]))
+    return np.concatenate([first, second[:, pair]], axis=1)[:, order]
 
 
 def damping(slots: list[Slot], half_k0: np.ndarray, z: np.ndarray) -> np.ndarray:
     """``P`` at the points ``z`` of the unit circle, (len(z), n, n), symmetric part."""
     out = np.broadcast_to(half_k0, (z.size, *half_k0.shape)).copy()
     for slot in slots:
-        real = (responses(slot.poles, z) @ slot.coefficients).real
+        real = np.concatenate(
+            [
+                (responses(slot.poles, part) @ slot.coefficients).real
+                for part in np.array_split(z, max(1, z.size // CHUNK))
+            ]
+        )
         for i, j in slot.positions:
             out[:, i, j] += real
     return 0.5 * (out + out.transpose(0, 2, 1))
@@ -123,19 +130,21 @@ def _dips(
 ) -> np.ndarray:
     """The points (off the grid ``z``) where ``lowest_at``, the lowest eigenvalue,
     is least between the neighbours of each of its local minima on the grid
-    (``lowest``) below ``DIP``: a dip narrower than the grid is not missed."""
+    (``lowest``) below ``DIP``, found to 1/64 of the grid step by sampling each
+    bracket and then the best sample's neighbourhood: a dip narrower than the
+    grid is not missed."""
     theta = np.angle(z)
-    found = []
-    for t in np.flatnonzero((lowest < DIP) & (lowest <= _neighbours(lowest))):
-        low, high = theta[max(t - 1, 0)], theta[min(t + 1, theta.size - 1)]
-        best = minimize_scalar(
-            lambda x: float(lowest_at(np.exp(1j * np.array([x])))[0]),
-            bounds=(low, high),
-            method="bounded",
-            options={"xatol": 1e-3 * (high - low)},
-        )
-        found.append(best.x)
-    return np.exp(1j * np.array(found))
+    dips = np.flatnonzero((lowest < DIP) & (lowest <= _neighbours(lowest)))
+    if dips.size == 0:
+        return np.zeros(0, dtype=complex)
+    step = theta[1] - theta[0]
+    centre, width = theta[dips], step
+    for _ in range(2):
+        offsets = np.linspace(-width, width, 17)
+        samples = np.clip(centre[:, None] + offsets[None, :], 0.0, np.pi)
+        values = lowest_at(np.exp(1j * samples.ravel())).reshape(samples.shape)
+        centre, width = samples[np.arange(dips.size), np.argmin(values, axis=1)], width / 8
+    return np.exp(1j * centre)
 
 
 def _rounds(
