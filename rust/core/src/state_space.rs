@@ -428,76 +428,6 @@ mod tests {
             }
         }
     }
-
-    #[test]
-    fn modes_in_lane_groups_give_the_dense_products() {
-        // 13 channels of 1 to 6 modes (one-state, rotations, general 2 x 2: two
-        // groups of eight lanes of each kind), on 4 inputs and outputs, dealt
-        // in no particular order.
-        let n = 4;
-        let mut blocks: Vec<(usize, usize, Vec<f64>)> = Vec::new(); // (input, output, 2 x 2 a)
-        for channel in 0..13 {
-            for mode in 0..1 + (channel * 5) % 6 {
-                let r = 0.9 - 0.01 * (channel + mode) as f64;
-                let t = 0.1 + 0.05 * mode as f64;
-                let a = match (channel + mode) % 3 {
-                    0 => vec![r],
-                    1 => vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
-                    _ => vec![r, 0.1 * t, -0.2 * t, 0.9 * r],
-                };
-                blocks.push((channel % n, (channel / n) % n, a));
-            }
-        }
-        blocks.reverse();
-        let q: usize = blocks
-            .iter()
-            .map(|(_, _, a)| if a.len() == 1 { 1 } else { 2 })
-            .sum();
-        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
-        let mut at = 0;
-        for (k, (input, output, block)) in blocks.iter().enumerate() {
-            let size = if block.len() == 1 { 1 } else { 2 };
-            for r in 0..size {
-                for s in 0..size {
-                    a[(at + r) * q + at + s] = block[r * size + s];
-                }
-                b[(at + r) * n + input] = 1.0 + 0.1 * (k + r) as f64;
-                c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
-            }
-            at += size;
-        }
-        let fit = StateSpaceView {
-            a: &a,
-            b: &b,
-            c: &c,
-            states: q,
-        };
-        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n * n], 0.1, &vec![0.0; n]);
-        assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
-        let mut z = vec![0.0; q];
-        for step in 0..50 {
-            let v: Vec<f64> = (0..n)
-                .map(|j| (0.7 * step as f64 + j as f64).sin())
-                .collect();
-            memory.push(&v);
-            z = (0..q)
-                .map(|r| {
-                    (0..q).map(|s| a[r * q + s] * z[s]).sum::<f64>()
-                        + (0..n).map(|j| b[r * n + j] * v[j]).sum::<f64>()
-                })
-                .collect();
-            let mut got = vec![0.0; n];
-            memory.history(&mut got);
-            for i in 0..n {
-                let want: f64 = (0..q).map(|s| c[i * q + s] * z[s]).sum();
-                let scale: f64 = (0..q).map(|s| (c[i * q + s] * z[s]).abs()).sum();
-                assert!(
-                    (got[i] - want).abs() <= 1e-14 * scale,
-                    "step {step}, output {i}"
-                );
-            }
-        }
-    }
 }
 
 #[cfg(test)]
@@ -599,5 +529,38 @@ mod mode_layout_tests {
             ],
             false,
         );
+    }
+
+    #[test]
+    fn modes_in_lane_groups_give_the_dense_products() {
+        // 13 channels of 1 to 6 modes (one-state, rotations, general 2 x 2: two
+        // groups of eight lanes of each kind), on 4 inputs and outputs, dealt
+        // in no particular order; b2 != 0, so the rotations go to the general group.
+        let n = 4;
+        let mut blocks = Vec::new();
+        for channel in 0..13 {
+            for mode in 0..1 + (channel * 5) % 6 {
+                let r = 0.9 - 0.01 * (channel + mode) as f64;
+                let t = 0.1 + 0.05 * mode as f64;
+                let a = match (channel + mode) % 3 {
+                    0 => vec![r],
+                    1 => vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
+                    _ => vec![r, 0.1 * t, -0.2 * t, 0.9 * r],
+                };
+                blocks.push((channel % n, (channel / n) % n, a));
+            }
+        }
+        blocks.reverse();
+        let blocks: Vec<_> = blocks
+            .into_iter()
+            .enumerate()
+            .map(|(k, (input, output, a))| {
+                let b = (0..if a.len() == 1 { 1 } else { 2 })
+                    .map(|r| 1.0 + 0.1 * (k + r) as f64)
+                    .collect();
+                (input, output, a, b)
+            })
+            .collect();
+        check(n, &blocks, true);
     }
 }
