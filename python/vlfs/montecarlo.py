@@ -142,10 +142,9 @@ class _Campaign:
         the impacts alone, by the campaign's engine; ``(0, None)`` without impacts."""
         if not self.scenario.impacts:
             return 0, None
-        n_out = 3 * len(self.structure.connectors)
         start, force = _impact_window(self.structure, self.scenario, self.n_steps, self.dt)
         if force is None:  # impacts that never push
-            return 0, np.zeros((1, n_out))
+            return 0, np.zeros((1, self.model["output_displacement"].shape[0]))
         n = force.shape[1]
         model = {k: v for k, v in self.model.items() if v is not None}
         still = _core.run_campaign(

@@ -246,6 +246,15 @@ pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'
     Ok(())
 }
 
+/// Row `step - start` of a window `(start, rows)` (row-major `(m, width)`), if
+/// `step` falls in it.
+fn window_row<'v>(window: Option<(usize, ArrayView<'v>)>, step: usize) -> Option<&'v [f64]> {
+    let (start, rows) = window?;
+    let r = step.checked_sub(start).filter(|&r| r < rows.shape[0])?;
+    let width = rows.shape[1];
+    Some(&rows.data[r * width..(r + 1) * width])
+}
+
 /// Runs one seed (with `record`, keeping its output history). `cancel` is
 /// polled every 1024 steps.
 pub fn run_seed(
@@ -266,12 +275,8 @@ pub fn run_seed(
             let r = 0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos());
             force.iter_mut().for_each(|f| *f *= r);
         }
-        if let Some((start, extra)) = schedule.extra {
-            let rows = extra.shape[0];
-            if step >= start && step < start + rows {
-                let row = &extra.data[(step - start) * n..(step - start + 1) * n];
-                force.iter_mut().zip(row).for_each(|(f, e)| *f += e);
-            }
+        if let Some(row) = window_row(schedule.extra, step) {
+            force.iter_mut().zip(row).for_each(|(f, e)| *f += e);
         }
     };
     force_at(0, &mut force);
@@ -301,14 +306,18 @@ pub fn run_seed(
         }
         if step >= schedule.discard {
             stats.add(&y);
-            if let (Some(running), Some((start, offset))) = (&mut offset_stats, schedule.offset) {
-                let row = step.checked_sub(start).filter(|&r| r < offset.shape[0]);
-                shifted.copy_from_slice(&y);
-                if let Some(r) = row {
-                    let added = &offset.data[r * n_out..(r + 1) * n_out];
-                    shifted.iter_mut().zip(added).for_each(|(s, a)| *s += a);
+            if let Some(running) = &mut offset_stats {
+                match window_row(schedule.offset, step) {
+                    Some(added) => {
+                        shifted
+                            .iter_mut()
+                            .zip(&y)
+                            .zip(added)
+                            .for_each(|((s, y), a)| *s = y + a);
+                        running.add(&shifted);
+                    }
+                    None => running.add(&y),
                 }
-                running.add(&shifted);
             }
         }
         if record {
