@@ -90,3 +90,33 @@ def test_a_bad_memory_block_is_named(system30, memory_block):
     s = system30
     with pytest.raises(vlfs.InputError, match="memory_block"):
         vlfs.solve_cummins(s.mass, s.stiffness, s.force, s.dt, memory_block=memory_block)
+
+
+def test_rk4_matches_the_reference_and_refuses_a_step_above_its_limit(system30):
+    # WEC-Sim's explicit scheme (memory held over a step) on the random case at a
+    # tenth of its step, from a nonzero start; with a 1e6 times stiffer system
+    # the step is too long for it.
+    s = system30
+    dt = s.dt / 10
+    force = s.force[:300]
+    midpoint = 0.5 * (force[1:] + force[:-1])
+    args = (s.mass, s.stiffness, force, dt)
+    kwargs = dict(
+        kernel=s.kernel[::10].copy(),
+        damping=s.damping,
+        x0=s.x0,
+        v0=s.v0,
+        scheme="rk4",
+        force_midpoint=midpoint,
+    )
+    fast = vlfs.solve_cummins(*args, **kwargs)
+    slow = vlfs.reference.solve_cummins(*args, **kwargs)
+    for name in ("displacement", "velocity", "acceleration"):
+        diff = relative_difference(getattr(fast, name), getattr(slow, name))
+        assert diff <= 1e-10, f"{name}: relative difference {diff:.2e}"
+    newmark = vlfs.solve_cummins(*args, **{**kwargs, "scheme": "newmark", "force_midpoint": None})
+    assert relative_difference(newmark.displacement, slow.displacement) > 1e-6
+    with pytest.raises(vlfs.InputError, match="stability limit of the explicit rk4 scheme"):
+        vlfs.solve_cummins(s.mass, 1e6 * s.stiffness, force, dt, **kwargs)
+    with pytest.raises(vlfs.InputError, match="force_midpoint"):
+        vlfs.solve_cummins(*args, **{**kwargs, "force_midpoint": None})

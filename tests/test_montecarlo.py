@@ -182,6 +182,13 @@ def test_bad_seed_counts(scenario, seeds):
         montecarlo(scenario, seeds, progress=False)
 
 
+def test_the_explicit_cross_check_scheme_is_refused_for_campaigns(scenario):
+    explicit = scenario.without_impacts()
+    explicit.solver["scheme"] = "rk4"
+    with pytest.raises(InputError, match='scheme = "rk4"'):
+        montecarlo(explicit, 2, progress=False)
+
+
 def test_unreachable_scheduler_fails_fast(tmp_path, capsys):
     from vlfs.cli import main
 

@@ -68,6 +68,11 @@ def test_the_chain_scenario_parses_with_its_variants():
         ("memory = 40.0", "memory = 40.0\ngamma = 0.3", "[solver] gamma must be >= 0.5"),
         (
             "memory = 40.0",
+            'memory = 40.0\nscheme = "rk4"\nbeta = 0.3',
+            '[solver] beta and gamma apply to scheme = "newmark" (not to "rk4")',
+        ),
+        (
+            "memory = 40.0",
             'memory = 40.0\nradiation = "fitted"',
             "[solver] radiation must be one of ('convolution', 'state-space')",
         ),

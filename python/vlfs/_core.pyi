@@ -36,6 +36,7 @@ def solve_cummins(
     state_space_b: npt.NDArray[np.float64] | None = None,
     state_space_c: npt.NDArray[np.float64] | None = None,
     memory_block: int = 0,
+    force_midpoint: npt.NDArray[np.float64] | None = None,
 ) -> _Record: ...
 
 class _Campaign(TypedDict):

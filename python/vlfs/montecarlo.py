@@ -115,6 +115,11 @@ class _Campaign:
         self.ramp = float(scenario.time.get("ramp", 0.0))
         self.discard = min(int(np.ceil(self.ramp / self.dt)), self.n_steps - 1)
         self.model = model_arrays(self.structure, scenario)
+        if self.model["scheme"] == "rk4":
+            raise InputError(
+                f'{scenario.source}: [solver] scheme = "rk4" (explicit, for cross-checks with '
+                'WEC-Sim) is for vlfs.simulate; campaigns use "newmark" or "generalized-alpha"'
+            )
         self.model["rho_inf"] = resolve_rho_inf(self.model["scheme"], self.model["rho_inf"])
         self.fit = radiation_fit(scenario, self.model["kernel"])
         if self.fit is not None:

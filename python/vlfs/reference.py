@@ -13,7 +13,9 @@ Per step, with ``q_{n+1-a} = (1 - a) q_{n+1} + a q_n``:
     R_{n+1} = dt [K_0 v_{n+1} / 2 + sum_{k=1}^{m-1} K_k v_{n+1-k} + K_m v_{n+1-m} / 2],
     m = min(n + 1, n_lags - 1)
 
-Newmark is ``am = af = 0``.
+Newmark is ``am = af = 0``. ``scheme="rk4"`` is WEC-Sim's explicit scheme
+(classical Runge-Kutta on ``x' = v, M v' = F - R_n - B v - C x`` with the
+memory force ``R_n`` of the step's start held through the stages).
 """
 
 from __future__ import annotations
@@ -60,23 +62,43 @@ def solve_cummins(
     output_displacement: FloatArray | None = None,
     output_velocity: FloatArray | None = None,
     store_states: bool = True,
+    force_midpoint: FloatArray | None = None,
 ) -> CumminsResult:
     """Integrates the Cummins equation; see :func:`vlfs.solve_cummins`."""
     n_steps, n = force.shape
-    alpha_m, alpha_f, beta, gamma = scheme_parameters(scheme, beta, gamma, rho_inf)
     B = np.zeros((n, n)) if damping is None else damping
-    lags = 0 if kernel is None else kernel.shape[0] - 1
-    half_k0 = np.zeros((n, n)) if kernel is None else 0.5 * dt * kernel[0]
-    B_eff = B + half_k0
-
     x = np.zeros((n_steps, n))
     v = np.zeros((n_steps, n))
     a = np.zeros((n_steps, n))
     x[0] = 0.0 if x0 is None else x0
     v[0] = 0.0 if v0 is None else v0
     a[0] = np.linalg.solve(mass, force[0] - B @ v[0] - stiffness @ x[0])
-    memory_force = np.zeros(n)  # R at the current step; zero at t = 0
+    if scheme == "rk4":
+        _runge_kutta(mass, stiffness, B, kernel, force, force_midpoint, dt, x, v, a)
+    else:
+        _newmark(mass, stiffness, B, kernel, force, dt, (scheme, beta, gamma, rho_inf), x, v, a)
+    output = None
+    if output_displacement is not None or output_velocity is not None:
+        n_out = (output_displacement if output_displacement is not None else output_velocity).shape[
+            0
+        ]
+        output = np.zeros((n_steps, n_out))
+        if output_displacement is not None:
+            output += x @ output_displacement.T
+        if output_velocity is not None:
+            output += v @ output_velocity.T
+    keep_states = (x, v, a) if store_states else (None, None, None)
+    return CumminsResult(np.arange(n_steps) * dt, *keep_states, output)
 
+
+def _newmark(mass, stiffness, B, kernel, force, dt, scheme, x, v, a) -> None:
+    """Fills ``x``, ``v``, ``a`` from row 1 on by the generalized-alpha step."""
+    n_steps, n = force.shape
+    alpha_m, alpha_f, beta, gamma = scheme_parameters(*scheme)
+    lags = 0 if kernel is None else kernel.shape[0] - 1
+    half_k0 = np.zeros((n, n)) if kernel is None else 0.5 * dt * kernel[0]
+    B_eff = B + half_k0
+    memory_force = np.zeros(n)  # R at the current step; zero at t = 0
     keep = 1.0 - alpha_f
     S = (1 - alpha_m) * mass + keep * (gamma * dt * B_eff + beta * dt**2 * stiffness)
     S_inv = np.linalg.inv(S)
@@ -96,15 +118,27 @@ def solve_cummins(
         v[s + 1] = v_pred + gamma * dt * a[s + 1]
         memory_force = half_k0 @ v[s + 1] + history
 
-    output = None
-    if output_displacement is not None or output_velocity is not None:
-        n_out = (output_displacement if output_displacement is not None else output_velocity).shape[
-            0
-        ]
-        output = np.zeros((n_steps, n_out))
-        if output_displacement is not None:
-            output += x @ output_displacement.T
-        if output_velocity is not None:
-            output += v @ output_velocity.T
-    keep_states = (x, v, a) if store_states else (None, None, None)
-    return CumminsResult(np.arange(n_steps) * dt, *keep_states, output)
+
+def _runge_kutta(mass, stiffness, B, kernel, force, force_midpoint, dt, x, v, a) -> None:
+    """Fills ``x``, ``v``, ``a`` from row 1 on by RK4, the memory force held over a step."""
+    n_steps, n = force.shape
+    lags = 0 if kernel is None else kernel.shape[0] - 1
+    inverse = np.linalg.inv(mass)
+    memory_force = np.zeros(n)  # R_0: the integral over [0, 0]
+
+    def rate(f, x, v):
+        return v, inverse @ (f - memory_force - B @ v - stiffness @ x)
+
+    for s in range(n_steps - 1):
+        f_mid = force_midpoint[s]
+        k1 = rate(force[s], x[s], v[s])
+        k2 = rate(f_mid, x[s] + dt / 2 * k1[0], v[s] + dt / 2 * k1[1])
+        k3 = rate(f_mid, x[s] + dt / 2 * k2[0], v[s] + dt / 2 * k2[1])
+        k4 = rate(force[s + 1], x[s] + dt * k3[0], v[s] + dt * k3[1])
+        x[s + 1] = x[s] + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        v[s + 1] = v[s] + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        m = min(s + 1, lags)
+        if m > 0:
+            history = memory_history(kernel, v[s::-1][:m], dt)
+            memory_force = 0.5 * dt * kernel[0] @ v[s + 1] + history
+        a[s + 1] = rate(force[s + 1], x[s + 1], v[s + 1])[1]

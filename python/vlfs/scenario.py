@@ -185,7 +185,7 @@ SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
         "ramp": (_number(minimum=0.0), False),
     },
     "solver": {
-        "scheme": (_text(("newmark", "generalized-alpha")), False),
+        "scheme": (_text(("newmark", "generalized-alpha", "rk4")), False),
         "beta": (_number(positive=True), False),
         "gamma": (_number(positive=True), False),
         "rho_inf": (_number(minimum=0.0), False),
@@ -339,10 +339,10 @@ class Scenario:
                 raise InputError(
                     f"{src}: [solver] rho_inf must be in [0, 1], got {solver['rho_inf']}"
                 )
-        if scheme == "generalized-alpha" and ({"beta", "gamma"} & set(solver)):
+        if scheme != "newmark" and ({"beta", "gamma"} & set(solver)):
             raise InputError(
                 f'{src}: [solver] beta and gamma apply to scheme = "newmark" '
-                "(generalized-alpha derives them from rho_inf)"
+                f'(not to "{scheme}")'
             )
         if solver.get("gamma", 0.5) < 0.5:
             raise InputError(f"{src}: [solver] gamma must be >= 0.5, got {solver['gamma']}")

@@ -157,24 +157,29 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
     solver = scenario.solver
 
     waves = scenario.waves() if waves is None else waves
-    force = wave_force(structure, scenario, t, waves)
     impacts = scenario.impact_loads()
     impact_history = np.zeros((t.size, len(impacts), 3))
     for k, impact in enumerate(impacts):
         impact_history[:, k] = np.outer(impact.factor(t), impact.force)
-        force += np.outer(
-            impact.factor(t), structure.point_load(impact.module, impact.position, impact.force)
-        )
+
+    def external_force(t: np.ndarray) -> np.ndarray:
+        force = wave_force(structure, scenario, t, waves)
+        for impact in impacts:
+            load = structure.point_load(impact.module, impact.position, impact.force)
+            force += np.outer(impact.factor(t), load)
+        return np.ascontiguousarray(force[:, structure.free])
 
     model = model_arrays(structure, scenario)
     fit = radiation_fit(scenario, model["kernel"])
+    midpoint = external_force(t[:-1] + dt / 2) if model["scheme"] == "rk4" else None
     result = solve_cummins(
         model.pop("mass"),
         model.pop("stiffness"),
-        np.ascontiguousarray(force[:, structure.free]),
+        external_force(t),
         dt,
         **model,
         state_space=fit,
+        force_midpoint=midpoint,
     )
     motion = np.zeros((t.size, structure.n_dof))
     motion[:, structure.free] = result.displacement

@@ -55,10 +55,10 @@ def as_float_array(name: str, value: Any) -> Any:
 
 
 def resolve_rho_inf(scheme: str, rho_inf: float | None) -> float:
-    """The generalized-alpha parameter to use, refusing it for Newmark."""
-    if scheme == "newmark":
+    """The generalized-alpha parameter to use, refusing it for the other schemes."""
+    if scheme in ("newmark", "rk4"):
         if rho_inf is not None:
-            raise InputError('`rho_inf` applies to scheme="generalized-alpha", not "newmark"')
+            raise InputError(f'`rho_inf` applies to scheme="generalized-alpha", not "{scheme}"')
         return 1.0
     return DEFAULT_RHO_INF if rho_inf is None else float(rho_inf)
 
@@ -93,6 +93,7 @@ def solve_cummins(
     store_states: bool = True,
     state_space: Any = None,
     memory_block: int = 0,
+    force_midpoint: FloatArray | None = None,
 ) -> CumminsResult:
     """Integrates the Cummins equation in time (Rust core, GIL released).
 
@@ -115,7 +116,11 @@ def solve_cummins(
         Newmark with ``beta``, ``gamma`` (default 1/4, 1/2: average acceleration,
         no numerical dissipation), or Chung-Hulbert generalized-alpha with
         high-frequency spectral radius ``rho_inf`` (default 0.8), which damps
-        the spurious oscillation of stiff connectors above ``1/dt``.
+        the spurious oscillation of stiff connectors above ``1/dt``; or
+        ``"rk4"``, WEC-Sim's scheme for cross-checks with it: explicit
+        fourth-order Runge-Kutta with the memory force held over each step
+        (first order in ``dt`` with a kernel), which needs ``force_midpoint``
+        and refuses a ``dt`` above its stability limit.
     x0, v0 : (n,), optional
         Initial displacement and velocity (zero by default).
     output_displacement, output_velocity : (n_outputs, n), optional
@@ -134,12 +139,15 @@ def solve_cummins(
         direct sum blocked over ``b`` steps, 1 one kernel pass per step. All give
         the same sum to round-off; only the cost differs. Not used with
         ``state_space``.
+    force_midpoint : (n_steps - 1, n), optional
+        For ``scheme="rk4"`` only: the force at the step midpoints ``t_k + dt/2``.
 
     Raises
     ------
     InputError
         A bad shape, dtype, layout or non-finite value (the message names the
-        argument), ``dt <= 0``, a mass that is not symmetric positive definite.
+        argument), ``dt <= 0``, a mass that is not symmetric positive definite,
+        a ``dt`` above the stability limit of ``scheme="rk4"``.
     SingularMatrixError
         The effective matrix cannot be factorised.
     DivergenceError
@@ -158,6 +166,7 @@ def solve_cummins(
             v0=v0,
             output_displacement=output_displacement,
             output_velocity=output_velocity,
+            force_midpoint=force_midpoint,
         ).items()
     }
     if isinstance(memory_block, bool) or not isinstance(memory_block, int) or memory_block < 0:

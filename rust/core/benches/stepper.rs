@@ -193,6 +193,7 @@ fn run(c: &mut Criterion) {
             memory_block: 0,
         },
         force: ArrayView::new(&case.force, &force),
+        rk4_midpoint_force: None,
         x0: None,
         v0: None,
         store_states: true,

@@ -28,6 +28,8 @@ pub enum Error {
     MassNotSpd { reason: String },
     /// The effective (iteration) matrix cannot be factorised.
     SingularEffectiveMatrix { pivot: f64, scale: f64 },
+    /// An explicit scheme's time step is above its stability limit (s).
+    ExplicitUnstable { dt: f64, limit: f64 },
     /// The state became non-finite during stepping.
     Diverged { step: usize, time: f64 },
     /// A campaign was cancelled before this seed finished.
@@ -74,6 +76,12 @@ impl fmt::Display for Error {
                 "the effective matrix (mass + gamma dt damping + beta dt^2 stiffness) is singular: \
                  LU pivot {pivot:e} against a matrix scale of {scale:e}; check the stiffness and \
                  damping signs and the time step"
+            ),
+            Error::ExplicitUnstable { dt, limit } => write!(
+                f,
+                "`dt` = {dt} s is above the stability limit of the explicit rk4 scheme on this \
+                 model, {limit:.3e} s (its fastest mode would grow); use dt <= {limit:.3e} s, \
+                 or an implicit scheme (newmark, generalized-alpha)"
             ),
             Error::Cancelled => write!(f, "cancelled before it finished"),
             Error::Diverged { step, time } => write!(

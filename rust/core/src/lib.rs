@@ -22,6 +22,7 @@ pub mod array;
 mod blocked;
 pub mod campaign;
 pub mod error;
+pub mod explicit;
 mod matvec;
 pub mod memory;
 pub mod model;

@@ -2,6 +2,7 @@
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
+use crate::explicit::Rk4;
 use crate::model::{Model, ModelInputs};
 use crate::stepper::Stepper;
 
@@ -12,6 +13,10 @@ pub struct Inputs<'a> {
     pub model: ModelInputs<'a>,
     /// External force sampled at `t_k = k dt`, `(n_steps, n)`; its rows set the run length.
     pub force: ArrayView<'a>,
+    /// With it, the run is stepped by WEC-Sim's explicit RK4 ([`crate::explicit`])
+    /// instead of the model's scheme: the force at the midpoints `t_k + dt/2`,
+    /// `(n_steps - 1, n)`.
+    pub rk4_midpoint_force: Option<ArrayView<'a>>,
     /// Initial displacement and velocity, `(n,)`; zero when absent.
     pub x0: Option<ArrayView<'a>>,
     pub v0: Option<ArrayView<'a>>,
@@ -32,10 +37,43 @@ pub struct Record {
     pub n_outputs: usize,
 }
 
+/// The stepping of a run: the model's implicit scheme, or RK4 with its midpoint forces.
+enum Integrator<'a> {
+    Implicit(Stepper),
+    Rk4(Rk4, &'a [f64]),
+}
+
+impl Integrator<'_> {
+    fn step_index(&self) -> usize {
+        match self {
+            Integrator::Implicit(s) => s.step_index(),
+            Integrator::Rk4(s, _) => s.step_index(),
+        }
+    }
+
+    /// Displacement, velocity and acceleration at the current step.
+    fn states(&self) -> [&[f64]; 3] {
+        match self {
+            Integrator::Implicit(s) => [s.displacement(), s.velocity(), s.acceleration()],
+            Integrator::Rk4(s, _) => [s.displacement(), s.velocity(), s.acceleration()],
+        }
+    }
+
+    /// The step to `t_{k+1}` under the force rows of `force` (`n` each), `k` the current step.
+    fn step(&mut self, force: &[f64], n: usize) -> Result<()> {
+        let next = self.step_index() + 1;
+        let f_next = &force[next * n..(next + 1) * n];
+        match self {
+            Integrator::Implicit(s) => s.step(f_next),
+            Integrator::Rk4(s, midpoint) => s.step(&midpoint[(next - 1) * n..next * n], f_next),
+        }
+    }
+}
+
 /// A run in progress; [`Simulation::advance`] steps it in chunks so a caller
 /// can check for interrupts between them.
 pub struct Simulation<'a> {
-    stepper: Stepper,
+    stepper: Integrator<'a>,
     force: &'a [f64],
     n: usize,
     n_steps: usize,
@@ -72,13 +110,21 @@ impl<'a> Simulation<'a> {
         };
         let x0 = vector(inputs.x0, "x0")?;
         let v0 = vector(inputs.v0, "v0")?;
-        let stepper = Stepper::new(
-            &model.system(),
-            model.scheme,
-            &x0,
-            &v0,
-            &inputs.force.data[..n],
-        )?;
+        let f0 = &inputs.force.data[..n];
+        let stepper = match inputs.rk4_midpoint_force {
+            None => {
+                Integrator::Implicit(Stepper::new(&model.system(), model.scheme, &x0, &v0, f0)?)
+            }
+            Some(midpoint) => {
+                let rows = n_steps - 1;
+                midpoint.check(
+                    "force_midpoint",
+                    &[Some(rows), Some(n)],
+                    &format!("({rows}, {n}), one row per step (n_steps - 1 of force)"),
+                )?;
+                Integrator::Rk4(Rk4::new(&model.system(), &x0, &v0, f0)?, midpoint.data)
+            }
+        };
         let n_outputs = model.n_outputs;
         let states = if inputs.store_states { n_steps * n } else { 0 };
         let mut simulation = Self {
@@ -111,8 +157,7 @@ impl<'a> Simulation<'a> {
         let n = self.n;
         let end = (self.stepper.step_index() + max_steps).min(self.n_steps - 1);
         while self.stepper.step_index() < end {
-            let next = self.stepper.step_index() + 1;
-            self.stepper.step(&self.force[next * n..(next + 1) * n])?;
+            self.stepper.step(self.force, n)?;
             self.record_current();
         }
         Ok(self.stepper.step_index() + 1 == self.n_steps)
@@ -131,21 +176,17 @@ impl<'a> Simulation<'a> {
     }
 
     fn record_current(&mut self) {
-        let s = &self.stepper;
+        let [x, v, a] = self.stepper.states();
         if self.store_states {
-            self.record.displacement.extend_from_slice(s.displacement());
-            self.record.velocity.extend_from_slice(s.velocity());
-            self.record.acceleration.extend_from_slice(s.acceleration());
+            self.record.displacement.extend_from_slice(x);
+            self.record.velocity.extend_from_slice(v);
+            self.record.acceleration.extend_from_slice(a);
         }
         let rows = self.record.n_outputs;
         if rows > 0 {
             let start = self.record.output.len();
             self.record.output.resize(start + rows, 0.0);
-            self.model.output(
-                s.displacement(),
-                s.velocity(),
-                &mut self.record.output[start..],
-            );
+            self.model.output(x, v, &mut self.record.output[start..]);
         }
         self.record.steps += 1;
     }

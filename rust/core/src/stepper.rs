@@ -49,6 +49,25 @@ pub struct System<'a> {
     pub dt: f64,
 }
 
+impl System<'_> {
+    /// The memory of a run starting at velocity `v0`, if there is a kernel.
+    pub(crate) fn radiation(&self, v0: &[f64]) -> Option<Radiation> {
+        let (n, dt) = (self.n, self.dt);
+        self.kernel.map(|(kernel, n_lags)| {
+            let k0 = &kernel[..n * n];
+            match (self.state_space, self.memory_block) {
+                (Some(fit), _) => Radiation::StateSpace(StateSpaceMemory::new(fit, k0, dt, v0)),
+                (None, 0) => {
+                    Radiation::Convolution(MemoryConvolution::new(kernel, n_lags, n, dt, v0))
+                }
+                (None, block) => Radiation::Convolution(MemoryConvolution::with_block(
+                    kernel, n_lags, n, dt, v0, block,
+                )),
+            }
+        })
+    }
+}
+
 /// The evolving state and the factorised iteration of one run.
 pub struct Stepper {
     n: usize,
@@ -90,18 +109,7 @@ impl Stepper {
         let stiffness = square(system.stiffness, n);
         let mass_factor = factor_spd(&mass)?;
 
-        let memory = system.kernel.map(|(kernel, n_lags)| {
-            let k0 = &kernel[..n * n];
-            match (system.state_space, system.memory_block) {
-                (Some(fit), _) => Radiation::StateSpace(StateSpaceMemory::new(fit, k0, dt, v0)),
-                (None, 0) => {
-                    Radiation::Convolution(MemoryConvolution::new(kernel, n_lags, n, dt, v0))
-                }
-                (None, block) => Radiation::Convolution(MemoryConvolution::with_block(
-                    kernel, n_lags, n, dt, v0, block,
-                )),
-            }
-        });
+        let memory = system.radiation(v0);
         let k0_half = memory
             .as_ref()
             .map(|m| square(m.k0_dt(), n) * faer::Scale(0.5));
@@ -259,7 +267,7 @@ impl Stepper {
 
 /// The Cholesky factor of `mass`, once it is shown symmetric to a relative
 /// 1e-8 and positive definite.
-fn factor_spd(mass: &Mat<f64>) -> Result<Llt<f64>> {
+pub(crate) fn factor_spd(mass: &Mat<f64>) -> Result<Llt<f64>> {
     let n = mass.nrows();
     let scale = max_abs(mass);
     for i in 0..n {

@@ -110,6 +110,7 @@ fn a_seed_matches_the_same_force_sampled_and_its_statistics_are_right() {
             memory_block: 0,
         },
         force: ArrayView::new(&force, &fs),
+        rk4_midpoint_force: None,
         x0: None,
         v0: None,
         store_states: false,

@@ -32,9 +32,19 @@ impl Case {
     }
 
     fn run(&self, scheme: Scheme) -> Result<Record, Error> {
+        self.run_with(scheme, None)
+    }
+
+    /// With `midpoint` (the force at `t_k + dt/2`), by WEC-Sim's RK4.
+    fn run_rk4(&self, midpoint: &[f64]) -> Result<Record, Error> {
+        self.run_with(average_acceleration(), Some(midpoint))
+    }
+
+    fn run_with(&self, scheme: Scheme, midpoint: Option<&[f64]>) -> Result<Record, Error> {
         let n = self.n;
         let steps = self.force.len() / n;
         let (sq, fs, vs) = ([n, n], [steps, n], [n]);
+        let ms = [steps.saturating_sub(1), n];
         let ks = self.kernel.as_ref().map(|(_, lags)| [*lags, n, n]);
         let inputs = Inputs {
             model: ModelInputs {
@@ -54,6 +64,7 @@ impl Case {
                 memory_block: 0,
             },
             force: ArrayView::new(&self.force, &fs),
+            rk4_midpoint_force: midpoint.map(|m| ArrayView::new(m, &ms)),
             x0: Some(ArrayView::new(&self.x0, &vs)),
             v0: Some(ArrayView::new(&self.v0, &vs)),
             store_states: true,
@@ -351,6 +362,7 @@ fn divergence_stops_with_the_step_and_time_and_keeps_the_steps_before() {
             memory_block: 0,
         },
         force: ArrayView::new(&case.force, &fs),
+        rk4_midpoint_force: None,
         x0: Some(ArrayView::new(&case.x0, &vs)),
         v0: None,
         store_states: true,
@@ -365,4 +377,83 @@ fn divergence_stops_with_the_step_and_time_and_keeps_the_steps_before() {
     let record = simulation.into_record();
     assert_eq!(record.steps, step);
     assert!(record.displacement.iter().all(|x| x.is_finite()));
+}
+
+/// Error at t = 4 s of the damped free decay by RK4 for each dt (no memory).
+fn rk4_errors_at_end(dts: &[f64]) -> Vec<f64> {
+    let (m, c, k) = (1.0, 0.4, 16.0);
+    dts.iter()
+        .map(|&dt| {
+            let steps = (4.0 / dt).round() as usize + 1;
+            let mut case = Case::sdof(m, c, k, dt, steps);
+            case.x0 = vec![1.0];
+            let record = case.run_rk4(&vec![0.0; steps - 1]).unwrap();
+            (record.displacement[steps - 1] - free_decay(m, c, k, 1.0, 0.0, 4.0)).abs()
+        })
+        .collect()
+}
+
+#[test]
+fn rk4_without_memory_is_fourth_order() {
+    let errors = rk4_errors_at_end(&[0.02, 0.01, 0.005, 0.0025]);
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!((order - 4.0).abs() < 0.15, "order {order} from {errors:?}");
+    }
+}
+
+#[test]
+fn rk4_with_the_memory_held_over_a_step_is_first_order() {
+    // The exponential kernel's free decay from x0 = 1 against its exact
+    // solution (the augmented state, as above): holding the memory force
+    // through the stages leaves an O(dt) error, halved with dt.
+    let (m, k, c, a) = (1.0, 4.0, 1.5, 0.8);
+    let system = Matrix3::new(0.0, 1.0, 0.0, -k / m, 0.0, -1.0 / m, 0.0, c, -a);
+    let end: f64 = 10.0;
+    let exact = (system * end).exp() * Vector3::new(1.0, 0.0, 0.0);
+    let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
+        .iter()
+        .map(|&dt| {
+            let steps = (end / dt).round() as usize + 1;
+            let lags = (40.0 / dt) as usize + 1;
+            let mut case = Case::sdof(m, 0.0, k, dt, steps);
+            case.x0 = vec![1.0];
+            case.kernel = Some((
+                (0..lags).map(|l| c * (-a * l as f64 * dt).exp()).collect(),
+                lags,
+            ));
+            let record = case.run_rk4(&vec![0.0; steps - 1]).unwrap();
+            (record.displacement[steps - 1] - exact[0]).abs()
+        })
+        .collect();
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!((order - 1.0).abs() < 0.15, "order {order} from {errors:?}");
+    }
+}
+
+#[test]
+fn rk4_refuses_a_step_above_its_stability_limit() {
+    // Undamped, w = 10 rad/s: RK4 is stable on the imaginary axis up to
+    // |w dt| = 2 sqrt(2), so the limit is 0.2828427 s.
+    let limit = 2.0 * 2f64.sqrt() / 10.0;
+    let mut case = Case::sdof(1.0, 0.0, 100.0, 0.3, 50);
+    match case.run_rk4(&[0.0; 49]) {
+        Err(Error::ExplicitUnstable { dt, limit: found }) => {
+            assert_eq!(dt, 0.3);
+            assert!((found - limit).abs() < 1e-9, "limit {found} vs {limit}");
+        }
+        other => panic!("expected ExplicitUnstable, got {other:?}"),
+    }
+    case.dt = 0.99 * limit;
+    case.x0 = vec![1.0];
+    let record = case.run_rk4(&[0.0; 49]).unwrap();
+    assert!(record.displacement.iter().all(|x| x.abs() <= 1.0));
+    case.dt = 0.1;
+    let err = case.run_rk4(&[0.0; 48]).unwrap_err();
+    assert!(
+        err.to_string()
+            .starts_with("`force_midpoint` must have shape (49, 1)"),
+        "{err}"
+    );
 }

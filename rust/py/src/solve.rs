@@ -58,7 +58,7 @@ pub fn record_dict<'py>(py: Python<'py>, record: Record, n: usize) -> PyResult<B
 #[pyo3(signature = (mass, stiffness, force, dt, *, damping=None, kernel=None, x0=None, v0=None,
     output_displacement=None, output_velocity=None, scheme="newmark", beta=0.25, gamma=0.5,
     rho_inf=0.8, store_states=true, state_space_a=None, state_space_b=None, state_space_c=None,
-    memory_block=0))]
+    memory_block=0, force_midpoint=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn solve_cummins<'py>(
     py: Python<'py>,
@@ -81,8 +81,21 @@ pub fn solve_cummins<'py>(
     state_space_b: Option<&Bound<'py, PyAny>>,
     state_space_c: Option<&Bound<'py, PyAny>>,
     memory_block: usize,
+    force_midpoint: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let scheme = scheme_from(py, scheme, beta, gamma, rho_inf)?;
+    // RK4 has no parameters; the model's (unused) scheme is plain Newmark.
+    let rk4 = scheme == "rk4";
+    if rk4 != force_midpoint.is_some() {
+        return Err(input_error(
+            py,
+            "`force_midpoint` (the force at t_k + dt/2) is needed by scheme \"rk4\" and only by it"
+                .into(),
+        ));
+    }
+    let scheme = match rk4 {
+        true => Scheme::newmark(0.25, 0.5).map_err(|e| core_error(py, e, None))?,
+        false => scheme_from(py, scheme, beta, gamma, rho_inf)?,
+    };
     let model = ModelArrays::new(
         py,
         ModelObjects {
@@ -98,9 +111,11 @@ pub fn solve_cummins<'py>(
     let force = array(py, "force", force)?;
     let x0 = optional(py, "x0", x0)?;
     let v0 = optional(py, "v0", v0)?;
+    let force_midpoint = optional(py, "force_midpoint", force_midpoint)?;
     let inputs = Inputs {
         model: model.inputs(dt, scheme, memory_block),
         force: view(&force),
+        rk4_midpoint_force: force_midpoint.as_ref().map(view),
         x0: x0.as_ref().map(view),
         v0: v0.as_ref().map(view),
         store_states,
