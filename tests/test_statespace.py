@@ -40,6 +40,24 @@ def test_a_damped_oscillating_two_dof_kernel_is_fitted_to_tolerance():
     assert np.max(np.abs(markov - dt * kernel[1:])) <= 1e-3 * dt * 2.0
 
 
+def test_a_fit_is_the_same_in_every_run():
+    # A campaign's fingerprint (checkpoint resume) and its seeds' bitwise results
+    # hold the fit: refitting the same kernel must give the same arrays. (The
+    # Lanczos iteration of the Hankel eigenpairs starts from a random vector
+    # unless given one.)
+    dt, lags = 0.05, 1201
+    t = np.arange(lags) * dt
+    shape = np.array([[2.0, 0.5], [0.5, 1.0]])
+    kernel = sum(
+        np.exp(-r * t)[:, None, None] * np.cos(w * t)[:, None, None] * shape**p
+        for r, w, p in ((0.3, 1.1, 1), (0.15, 0.4, 2), (0.8, 2.5, 3))
+    )
+    first, second = (fit_kernel(kernel, dt, tolerance=1e-3) for _ in range(2))
+    assert first.states > 4
+    for name in ("a", "b", "c"):
+        assert getattr(first, name).tobytes() == getattr(second, name).tobytes(), name
+
+
 def test_state_space_run_matches_the_augmented_state_solution():
     m, k, c, a, dt = 1.0, 4.0, 1.5, 0.8, 2e-3
     steps, lags = 5001, int(40.0 / dt) + 1

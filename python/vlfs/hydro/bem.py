@@ -82,7 +82,7 @@ ALL_HEADINGS = tuple(float(h) for h in range(0, 360, 15))
 XZ_MIRROR_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
 _INSTALL_HINT = (
-    "the BEM solver needs Capytaine 3: pip install vlfs[bem]  (capytaine>=3.0, threadpoolctl)"
+    "the BEM solver needs Capytaine 3: pip install vlfs[bem]  (capytaine>=3.0)"
 )
 
 
@@ -680,14 +680,6 @@ class _FrequencySolver:
         self.wave_directions = np.asarray(wave_directions, dtype=float)
         self.dofs = _dof_names(body)
         self.method = method
-        if n_threads is not None:
-            try:
-                import threadpoolctl  # noqa: F401
-            except ImportError as error:
-                # Capytaine's solve_all would catch that and return NaN silently
-                raise ImportError(
-                    f"n_threads={n_threads} needs threadpoolctl: {_INSTALL_HINT}"
-                ) from error
         self.n_threads = n_threads
         self.solver = cpt.BEMSolver(method=method)
 
@@ -733,7 +725,7 @@ class _FrequencySolver:
             bad = sorted({self.dofs[i] for i in np.argwhere(~np.isfinite(values))[:, 0]})
             raise BEMError(
                 f"non-finite result at omega = {_frequency_label(omega)} rad/s, {what} "
-                f"(DOFs {bad}); check the mesh, and threadpoolctl if n_threads is set"
+                f"(DOFs {bad}); check the mesh"
             )
         return values
 
@@ -888,7 +880,7 @@ def compute_hydrodynamics(
     problem), and with ``cache`` (a folder) each frequency is written to NetCDF as
     soon as it is solved, so a killed run resumes where it stopped. ``method``
     "direct" (default; the indirect method is 4-7% low in heave, roll and pitch
-    damping on this module). ``n_threads`` needs threadpoolctl.
+    damping on this module).
 
     The hydrostatic stiffness (:func:`hydrostatics`, 2-point quadrature) is
     stored with the attributes of the check (displacement, water-plane area,
@@ -1192,7 +1184,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--g", type=float, default=G, help="gravity (default 9.81)")
     parser.add_argument("--method", choices=("direct", "indirect"), default="direct")
     parser.add_argument(
-        "--n-threads", type=int, default=None, help="BLAS/OpenMP threads (needs threadpoolctl)"
+        "--n-threads", type=int, default=None, help="BLAS/OpenMP threads"
     )
     parser.add_argument(
         "--no-zero-frequency", action="store_true", help="skip the omega = 0 radiation"

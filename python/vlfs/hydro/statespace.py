@@ -39,7 +39,6 @@ structure is used (``q^2`` when ``a`` is taken as dense).
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -47,10 +46,13 @@ from typing import NamedTuple
 import numpy as np
 from scipy.linalg import block_diag, eigh, lstsq
 from scipy.sparse.linalg import eigsh
+from threadpoolctl import threadpool_limits
 
 from ..errors import InputError
 from . import passivity
 
+#: Stride of the frequency subset a trial order is checked on before the full grid.
+COARSE = 16
 #: Longest coarse sequence whose Hankel matrix is diagonalised (longer kernels are decimated).
 HANKEL_SIZE = 1500
 #: The default relative frequency-response error of each kernel entry's fit: it keeps
@@ -147,11 +149,13 @@ def _modal_poles(a: np.ndarray, step: int) -> np.ndarray | None:
 
 def _leading_eigenpairs(hankel: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` eigenpairs of the symmetric ``hankel`` largest in magnitude, as
-    singular values (descending) and vectors (Lanczos: only the leading ones are used)."""
+    singular values (descending) and vectors (Lanczos: only the leading ones are used,
+    from a fixed start vector, so that a fit is the same in every run)."""
     if k >= hankel.shape[0] - 1:
         values, vectors = eigh(hankel)
     else:
-        values, vectors = eigsh(hankel, k=k, which="LM")
+        start = np.random.default_rng(0).standard_normal(hankel.shape[0])
+        values, vectors = eigsh(hankel, k=k, which="LM", v0=start)
     order = np.argsort(-np.abs(values))
     return np.abs(values[order]), vectors[:, order]
 
@@ -171,6 +175,9 @@ def _fit_entry(
     top = float(np.max(np.abs(coarse))) or 1.0
     z = passivity.unit_circle(lags)
     target = np.fft.rfft(np.concatenate([[0.0], y]), 2 * (z.size - 1))  # sum_k y_k z^-k
+    # Every 16th frequency first: its error is a lower bound of the full one, so a
+    # trial over tolerance there is rejected without the full evaluation.
+    coarse_z, coarse_target = z[::COARSE], target[::COARSE]
     best: tuple[_Entry, float] | None = None
     limit, wanted, q = min(max_order, m - 3), 40, 0
     while q < limit:
@@ -192,7 +199,9 @@ def _fit_entry(
                 passivity.basis(poles, lags), y, lapack_driver="gelsy", check_finite=False
             )[0]
             entry = _Entry(poles, coefficients)
-            error = float(np.max(np.abs(entry.response(z) - target)) / scale)
+            error = float(np.max(np.abs(entry.response(coarse_z) - coarse_target)) / scale)
+            if error <= tolerance:
+                error = float(np.max(np.abs(entry.response(z) - target)) / scale)
             if best is None or error < best[1]:
                 best = (entry, error)
             if error <= tolerance:
@@ -200,21 +209,11 @@ def _fit_entry(
         wanted *= 2
     if best is None:
         raise InputError("no stable state-space realisation of the kernel was found")
+    error = float(np.max(np.abs(best[0].response(z) - target)) / scale)
     raise InputError(
         f"the kernel needs more than {max_order} states per entry for a tolerance of "
-        f"{tolerance:g} (best {best[1]:.3g}); raise the tolerance or max_order"
+        f"{tolerance:g} (best {error:.3g}); raise the tolerance or max_order"
     )
-
-
-def _one_blas_thread() -> contextlib.AbstractContextManager:
-    """One BLAS thread while fitting, if threadpoolctl is installed: the fit's
-    products are small, and a threaded BLAS beside another busy process runs
-    them 10x slower."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _peak(y: np.ndarray) -> float:
@@ -245,6 +244,16 @@ def fit_kernel(
         raise InputError("kernel must be finite")
     if not (np.isfinite(dt) and dt > 0):
         raise InputError(f"dt must be > 0, got {dt}")
+    # One BLAS thread: the fit's products are small (a threaded BLAS beside another
+    # busy process runs them 10x slower), and a fit is then the same in every run.
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _realise(kernel, dt, tolerance, max_order, passive)
+
+
+def _realise(
+    kernel: np.ndarray, dt: float, tolerance: float, max_order: int, passive: bool
+) -> StateSpace:
+    """:func:`fit_kernel` on checked arguments."""
     n = kernel.shape[1]
     weights = np.full(kernel.shape[0] - 1, dt)
     weights[-1] *= 0.5
@@ -268,8 +277,7 @@ def fit_kernel(
             key = y.tobytes() + np.float64(scale).tobytes()
             if key not in cache:
                 try:
-                    with _one_blas_thread():
-                        cache[key] = _fit_entry(y, dt, scale, tolerance, max_order)
+                    cache[key] = _fit_entry(y, dt, scale, tolerance, max_order)
                 except InputError as err:
                     raise InputError(f"kernel entry ({i}, {j}): {err}") from None
             entry = cache[key][0]
