@@ -164,7 +164,8 @@ def _rounds(
     scaled = 1.0 / np.outer(size, size)
     rows: list[np.ndarray] = []
     bounds: list[float] = []
-    for _ in range(MAX_ROUNDS):
+    working = np.zeros(0, dtype=bool)  # the constraints the next round keeps
+    for round_ in range(MAX_ROUNDS):
         values, vectors = np.linalg.eigh(on_grid() * scaled)
         extra = _dips(z, values[:, 0], lambda p: np.linalg.eigvalsh(at(p) * scaled)[:, 0])
         more_values, more_vectors = np.linalg.eigh(at(extra) * scaled)
@@ -183,7 +184,19 @@ def _rounds(
                 u = vectors[t, :, e] / size  # u^T P u = (scaled eigenvector)^T P~ (...)
                 rows.append(row(u, points[t : t + 1]))
                 bounds.append(MARGIN - float(u @ base @ u))
-        update(_least_distance(np.array(rows), np.array(bounds)))
+        working = np.concatenate([working, np.ones(len(rows) - working.size, dtype=bool)])
+        g, h = np.array(rows)[working], np.array(bounds)[working]
+        d = _least_distance(g, h)
+        update(d)
+        # Constraints the solution holds with room to spare are left out of the
+        # next round (a round then costs its active set, not every constraint so
+        # far); once the rounds run long, every constraint so far is back in.
+        norm = np.linalg.norm(g, axis=1)
+        active = (g @ d - h) / norm <= 1e-3 * float(np.max(np.abs(h) / norm))
+        if round_ + 1 < MAX_ROUNDS // 2:
+            working[np.flatnonzero(working)] = active
+        else:
+            working[:] = True
     raise InputError(f"the memory is still not passive after {MAX_ROUNDS} rounds of correction")
 
 
