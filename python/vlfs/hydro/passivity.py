@@ -37,6 +37,11 @@ from scipy.optimize import nnls
 
 from ..errors import InputError
 
+
+class PassivityError(InputError):
+    """The fitted poles' residues cannot be corrected into a passive memory."""
+
+
 #: Constraint rounds before giving up.
 MAX_ROUNDS = 60
 #: Frequencies evaluated together (the response matrices stay in cache).
@@ -114,8 +119,27 @@ def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
     u, _ = nnls(e, f, maxiter=50 * e.shape[1])
     r = e @ u - f
     if abs(r[-1]) < 1e-12:
-        raise InputError("no correction makes the memory passive")
+        raise PassivityError("no correction of the residues makes the memory passive")
     return -size * r[:n] / r[-1]
+
+
+def _least_distance_of(g: np.ndarray, h: np.ndarray, working: np.ndarray) -> np.ndarray:
+    """:func:`_least_distance` of every constraint ``g x >= h``, solved on the
+    ``working`` ones and those the solution breaks, added until it breaks none
+    (the same solution: the problem is convex). ``working`` becomes the
+    constraints the solution holds with little room to spare, the next
+    round's start: a round then costs about its active set, not every
+    constraint so far."""
+    norm = np.linalg.norm(g, axis=1)
+    scale = float(np.max(np.abs(h) / norm))
+    while True:
+        x = _least_distance(g[working], h[working])
+        slack = (g @ x - h) / norm
+        broken = (slack < -1e-9 * scale) & ~working
+        if not broken.any():
+            working[:] = slack <= 1e-3 * scale
+            return x
+        working |= broken
 
 
 def _neighbours(values: np.ndarray) -> np.ndarray:
@@ -164,8 +188,8 @@ def _rounds(
     scaled = 1.0 / np.outer(size, size)
     rows: list[np.ndarray] = []
     bounds: list[float] = []
-    working = np.zeros(0, dtype=bool)  # the constraints the next round keeps
-    for round_ in range(MAX_ROUNDS):
+    working = np.zeros(0, dtype=bool)  # the constraints the next round starts from
+    for _ in range(MAX_ROUNDS):
         values, vectors = np.linalg.eigh(on_grid() * scaled)
         extra = _dips(z, values[:, 0], lambda p: np.linalg.eigvalsh(at(p) * scaled)[:, 0])
         more_values, more_vectors = np.linalg.eigh(at(extra) * scaled)
@@ -185,19 +209,9 @@ def _rounds(
                 rows.append(row(u, points[t : t + 1]))
                 bounds.append(MARGIN - float(u @ base @ u))
         working = np.concatenate([working, np.ones(len(rows) - working.size, dtype=bool)])
-        g, h = np.array(rows)[working], np.array(bounds)[working]
-        d = _least_distance(g, h)
-        update(d)
-        # Constraints the solution holds with room to spare are left out of the
-        # next round (a round then costs its active set, not every constraint so
-        # far); once the rounds run long, every constraint so far is back in.
-        norm = np.linalg.norm(g, axis=1)
-        active = (g @ d - h) / norm <= 1e-3 * float(np.max(np.abs(h) / norm))
-        if round_ + 1 < MAX_ROUNDS // 2:
-            working[np.flatnonzero(working)] = active
-        else:
-            working[:] = True
-    raise InputError(f"the memory is still not passive after {MAX_ROUNDS} rounds of correction")
+        g, h = np.array(rows), np.array(bounds)
+        update(_least_distance_of(g, h, working))
+    raise PassivityError(f"the memory is still not passive after {MAX_ROUNDS} rounds of correction")
 
 
 def _scales(p: np.ndarray) -> np.ndarray:
