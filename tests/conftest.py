@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """A fresh cache folder for the session (and the processes it starts): the
+    tests neither read nor fill the user's."""
+    os.environ["VLFS_CACHE_DIR"] = tempfile.mkdtemp(prefix="vlfs-test-cache-")
 
 
 @dataclass

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 import vlfs
 from scipy.linalg import expm
 from vlfs.errors import InputError
+from vlfs.hydro.passivity import PassivityError
 from vlfs.hydro.retardation import kernel_from_damping
 from vlfs.hydro.statespace import fit_kernel, read_ss
 from vlfs.hydro.wamit import read_wamit_1
@@ -56,6 +58,27 @@ def test_a_fit_is_the_same_in_every_run():
     assert first.states > 4
     for name in ("a", "b", "c"):
         assert getattr(first, name).tobytes() == getattr(second, name).tobytes(), name
+
+
+def test_a_memory_no_residue_correction_makes_passive_is_refused_naming_the_key(monkeypatch):
+    # K_0 < 0 and one real pole p: raising the damping at w = 0 (response
+    # 1 / (1 - p) > 0) lowers it at pi / dt (-1 / (1 + p)), and both are negative.
+    dt = 0.05
+    kernel = np.exp(-np.arange(401) * dt)
+    kernel[0] = -1.0
+    with pytest.raises(PassivityError, match="no correction of the residues"):
+        fit_kernel(kernel[:, None, None], dt)
+    assert fit_kernel(kernel[:, None, None], dt, passive=False).states == 1
+
+    def unfixable(*args, **kwargs):
+        raise PassivityError("no correction of the residues makes the memory passive")
+
+    monkeypatch.setattr(sys.modules["vlfs.simulate"], "fit_kernel", unfixable)
+    monkeypatch.setattr(sys.modules["vlfs.simulate"], "_FITS", {})
+    scenario = paper(0.0, "state-space")
+    kernel = model_arrays(scenario.structure(), scenario)["kernel"]
+    with pytest.raises(InputError, match=r"paper.toml: \[solver\] state_space_passive: no corr"):
+        radiation_fit(scenario, kernel)
 
 
 def test_state_space_run_matches_the_augmented_state_solution():

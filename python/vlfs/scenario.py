@@ -341,8 +341,7 @@ class Scenario:
                 )
         if scheme != "newmark" and ({"beta", "gamma"} & set(solver)):
             raise InputError(
-                f'{src}: [solver] beta and gamma apply to scheme = "newmark" '
-                f'(not to "{scheme}")'
+                f'{src}: [solver] beta and gamma apply to scheme = "newmark" (not to "{scheme}")'
             )
         if solver.get("gamma", 0.5) < 0.5:
             raise InputError(f"{src}: [solver] gamma must be >= 0.5, got {solver['gamma']}")

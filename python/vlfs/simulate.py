@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from . import cache
 from .errors import InputError
-from .hydro import DOF_NAMES
+from .hydro import DOF_NAMES, statespace
+from .hydro.passivity import PassivityError
 from .hydro.statespace import StateSpace, fit_kernel
 from .scenario import DEFAULT_STATE_SPACE_TOLERANCE, Scenario
 from .sea import WaveComponents
@@ -91,7 +93,8 @@ def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
     """The state-space fit of ``kernel`` (the engine's, on the free DOFs) when
     ``[solver] radiation = "state-space"``, to ``state_space_tolerance``, made passive
     unless ``state_space_passive = false``; else ``None``. The last fits are kept,
-    so the cases of a campaign fit once."""
+    so the cases of a campaign fit once, and each is stored in :mod:`vlfs.cache`
+    (a fit is the same in every run), so later runs do not fit again."""
     solver = scenario.solver
     if solver.get("radiation", "convolution") != "state-space":
         return None
@@ -107,10 +110,23 @@ def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
                 f"{scenario.source}: [solver] memory: a state-space fit needs at least 7 steps "
                 f"of memory ({7 * dt:g} s), got {(kernel.shape[0] - 1) * dt:g} s"
             )
-        try:
-            fit = fit_kernel(kernel, dt, tolerance=tolerance, passive=passive)
-        except InputError as err:
-            raise InputError(f"{scenario.source}: [solver] state_space_tolerance: {err}") from None
+
+        def make() -> StateSpace:
+            try:
+                return fit_kernel(kernel, dt, tolerance=tolerance, passive=passive)
+            except PassivityError as err:
+                raise InputError(
+                    f"{scenario.source}: [solver] state_space_passive: {err}. The database's "
+                    "damping may be cut off or negative at some frequency (see "
+                    "HydroDB.kernel_report); state_space_passive = false keeps the fit as it is"
+                ) from None
+            except InputError as err:
+                raise InputError(
+                    f"{scenario.source}: [solver] state_space_tolerance: {err}"
+                ) from None
+
+        name = f"statespace-{hashlib.sha256(key + statespace.FITTING).hexdigest()}.npz"
+        fit = cache.cached(name, make, StateSpace.save, StateSpace.load)
         if len(_FITS) >= 4:
             _FITS.pop(next(iter(_FITS)))
         _FITS[key] = fit

@@ -81,9 +81,7 @@ ALL_HEADINGS = tuple(float(h) for h in range(0, 360, 15))
 #: Sign of each rigid-body mode under the reflection y -> -y.
 XZ_MIRROR_SIGN = np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
 
-_INSTALL_HINT = (
-    "the BEM solver needs Capytaine 3: pip install vlfs[bem]  (capytaine>=3.0)"
-)
+_INSTALL_HINT = "the BEM solver needs Capytaine 3: pip install vlfs[bem]  (capytaine>=3.0)"
 
 
 class BEMError(VlfsError, RuntimeError):
@@ -1183,9 +1181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rho", type=float, default=RHO, help="water density (default 1025)")
     parser.add_argument("--g", type=float, default=G, help="gravity (default 9.81)")
     parser.add_argument("--method", choices=("direct", "indirect"), default="direct")
-    parser.add_argument(
-        "--n-threads", type=int, default=None, help="BLAS/OpenMP threads"
-    )
+    parser.add_argument("--n-threads", type=int, default=None, help="BLAS/OpenMP threads")
     parser.add_argument(
         "--no-zero-frequency", action="store_true", help="skip the omega = 0 radiation"
     )

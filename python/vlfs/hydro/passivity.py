@@ -125,21 +125,24 @@ def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
 
 def _least_distance_of(g: np.ndarray, h: np.ndarray, working: np.ndarray) -> np.ndarray:
     """:func:`_least_distance` of every constraint ``g x >= h``, solved on the
-    ``working`` ones and those the solution breaks, added until it breaks none
-    (the same solution: the problem is convex). ``working`` becomes the
-    constraints the solution holds with little room to spare, the next
-    round's start: a round then costs about its active set, not every
-    constraint so far."""
+    ``working`` ones, then with those the solution breaks added, then (if it
+    still breaks some) on all: the solution over all of them either way, the
+    problem being convex. ``working`` becomes the constraints the solution
+    holds with little room to spare, the next round's start: a round then
+    costs about its active set, not every constraint so far."""
     norm = np.linalg.norm(g, axis=1)
     scale = float(np.max(np.abs(h) / norm))
-    while True:
+    for attempt in range(3):
+        if attempt == 2:
+            working[:] = True
         x = _least_distance(g[working], h[working])
         slack = (g @ x - h) / norm
         broken = (slack < -1e-9 * scale) & ~working
         if not broken.any():
-            working[:] = slack <= 1e-3 * scale
-            return x
+            break
         working |= broken
+    working[:] = slack <= 1e-3 * scale
+    return x
 
 
 def _neighbours(values: np.ndarray) -> np.ndarray:

@@ -39,11 +39,13 @@ structure is used (``q^2`` when ``a`` is taken as dense).
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+import scipy
 from scipy.linalg import block_diag, eigh, lstsq
 from scipy.sparse.linalg import eigsh
 from threadpoolctl import threadpool_limits
@@ -51,6 +53,13 @@ from threadpoolctl import threadpool_limits
 from ..errors import InputError
 from . import passivity
 
+#: What a fit depends on besides its arguments: this code and the libraries it calls
+#: (the key of a cached fit, :func:`vlfs.simulate.radiation_fit`).
+FITTING = hashlib.sha256(
+    Path(__file__).read_bytes()
+    + Path(passivity.__file__).read_bytes()
+    + f"numpy {np.__version__} scipy {scipy.__version__}".encode()
+).digest()
 #: Stride of the frequency subset a trial order is checked on before the full grid.
 COARSE = 16
 #: Longest coarse sequence whose Hankel matrix is diagonalised (longer kernels are decimated).
@@ -90,6 +99,51 @@ class StateSpace:
     def states(self) -> int:
         """Number of states ``q``."""
         return int(self.a.shape[0])
+
+    def save(self, path: str | Path) -> None:
+        """Writes the fit to ``path`` (NumPy ``.npz``; ``a``, ``b``, ``c`` by their nonzeros)."""
+        arrays: dict[str, np.ndarray] = {}
+        for name in ("a", "b", "c"):
+            matrix = getattr(self, name)
+            rows, cols = np.nonzero(matrix)
+            arrays |= {
+                f"{name}_shape": np.array(matrix.shape),
+                f"{name}_rows": rows,
+                f"{name}_cols": cols,
+                f"{name}_values": matrix[rows, cols],
+            }
+        with open(path, "wb") as file:
+            np.savez(
+                file,
+                **arrays,
+                orders=np.array(self.orders, dtype=np.int64),
+                blocks=np.array(self.blocks, dtype=np.int64).reshape(-1, 2),
+                errors=np.array([self.error, self.kernel_error, self.correction]),
+            )
+
+    @classmethod
+    def load(cls, path: str | Path) -> StateSpace:
+        """A fit written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            matrices = []
+            for name in ("a", "b", "c"):
+                matrix = np.zeros(tuple(data[f"{name}_shape"]))
+                matrix[data[f"{name}_rows"], data[f"{name}_cols"]] = data[f"{name}_values"]
+                matrices.append(matrix)
+            error, kernel_error, correction = data["errors"]
+            fit = cls(
+                *matrices,
+                float(error),
+                tuple(int(q) for q in data["orders"]),
+                tuple((int(i), int(j)) for i, j in data["blocks"]),
+                float(kernel_error),
+                float(correction),
+            )
+        (q, n), states = fit.b.shape, sum(fit.orders)
+        if fit.a.shape != (q, q) or fit.c.shape != (n, q) or states != q:
+            shapes = f"a {fit.a.shape}, b {fit.b.shape}, c {fit.c.shape}, orders {states}"
+            raise ValueError(f"inconsistent shapes: {shapes}")
+        return fit
 
     def markov(self, lags: int) -> np.ndarray:
         """``c a^(k-1) b`` for ``k = 1 .. lags``, shape (lags, n, n)."""

@@ -1,0 +1,66 @@
+"""An on-disk cache of results that are slow to make and fully determined by their
+inputs (state-space fits), one file per entry named by a digest of those inputs.
+
+The folder is ``$VLFS_CACHE_DIR`` (``off`` turns the cache off), else
+``$XDG_CACHE_HOME/vlfs``, else ``~/.cache/vlfs``. Entries are written atomically
+(a kill never leaves half of one); an entry that cannot be read is reported,
+removed and made again, and a folder that cannot be written to is reported and
+left alone: the cache never stops a run.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import TypeVar
+
+T = TypeVar("T")
+
+
+def folder() -> Path | None:
+    """The cache folder, or ``None`` when ``VLFS_CACHE_DIR=off``."""
+    chosen = os.environ.get("VLFS_CACHE_DIR")
+    if chosen is not None:
+        return None if chosen.strip().lower() == "off" else Path(chosen)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "vlfs"
+
+
+def cached(
+    name: str, make: Callable[[], T], save: Callable[[T, Path], None], load: Callable[[Path], T]
+) -> T:
+    """The entry ``name`` (a file name) from the cache, else ``make()``, saved there."""
+    root = folder()
+    if root is None:
+        return make()
+    path = root / name
+    if path.exists():
+        try:
+            return load(path)
+        except Exception as err:  # any unreadable entry is made again
+            warnings.warn(
+                f"cache entry {path} cannot be read ({err}); making it again", stacklevel=3
+            )
+            path.unlink(missing_ok=True)
+    value = make()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(suffix=".part", dir=root)
+        os.close(handle)
+        try:
+            save(value, Path(temporary))
+            with open(temporary, "rb+") as written:
+                os.fsync(written.fileno())
+            os.replace(temporary, path)
+        finally:
+            Path(temporary).unlink(missing_ok=True)
+    except OSError as err:
+        warnings.warn(
+            f"cannot write the cache entry {path} ({err}); set VLFS_CACHE_DIR to a "
+            "writable folder, or to off",
+            stacklevel=3,
+        )
+    return value
