@@ -6,6 +6,11 @@
 //! lane arrays of rows at a time (32 rows, in registers) through all the
 //! columns in order, summing the even and the odd columns apart (two chains,
 //! half the add latency) and then together: `y_i = sum_even + sum_odd`.
+//!
+//! [`LaneMatrix::apply_across`] multiplies `W` vectors at once, lanes across
+//! the vectors (a lock-step seed group's states, [`crate::lockstep`]): each
+//! entry of `A` is broadcast once for all of them, and each lane sums in the
+//! order above, so lane `l` is bitwise `apply` of the `l`-th vector.
 
 use faer::MatRef;
 
@@ -60,6 +65,59 @@ impl LaneMatrix {
                 }
             },
         );
+    }
+
+    /// `y[i] = sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
+    /// entries): lane `l` is bitwise [`LaneMatrix::apply`] of the vector of
+    /// the `l`-th lanes. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn apply_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
+        assert_eq!(x.len(), self.cols, "x has one entry a column");
+        assert_eq!(y.len(), self.rows, "y has one entry a row");
+        let mut at = 0;
+        for first in (0..self.rows).step_by(CHUNK * LANES) {
+            let height = (CHUNK * LANES).min(self.rows.next_multiple_of(LANES) - first);
+            let data = &self.data[at..at + height * self.cols];
+            for top in (0..height).step_by(LANES) {
+                let end = self.rows.min(first + top + LANES);
+                rows_across(data, height, top, x, &mut y[first + top..end]);
+            }
+            at += height * self.cols;
+        }
+    }
+}
+
+/// Rows `top..top + LANES` of a chunk `height` rows high (`data`, column by
+/// column) times `W` vectors, into the first `y.len()` of them.
+#[inline(always)]
+fn rows_across<const W: usize>(
+    data: &[f64],
+    height: usize,
+    top: usize,
+    x: &[Lanes<W>],
+    y: &mut [Lanes<W>],
+) {
+    let column =
+        |k: usize| -> &[f64; LANES] { data[k * height + top..][..LANES].try_into().unwrap() };
+    let mut even = [Lanes::<W>::ZERO; LANES];
+    let mut odd = [Lanes::<W>::ZERO; LANES];
+    let pairs = x.chunks_exact(2);
+    let last = pairs.remainder();
+    for (p, pair) in pairs.enumerate() {
+        let (a, b) = (column(2 * p), column(2 * p + 1));
+        for r in 0..LANES {
+            even[r] = even[r] + Lanes::splat(a[r]) * pair[0];
+            odd[r] = odd[r] + Lanes::splat(b[r]) * pair[1];
+        }
+    }
+    if let [s] = last {
+        let a = column(x.len() - 1);
+        for r in 0..LANES {
+            even[r] = even[r] + Lanes::splat(a[r]) * *s;
+        }
+    }
+    for (r, y) in y.iter_mut().enumerate() {
+        *y = even[r] + odd[r];
     }
 }
 
@@ -116,6 +174,28 @@ mod tests {
                 for i in 0..rows {
                     let want: f64 = (0..cols).map(|k| a[(i, k)] * x[k]).sum();
                     assert_eq!(y[i], want);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn products_across_lanes_are_the_products_of_each_lane() {
+        // Every lane of `apply_across`, bitwise `apply` of that lane's vector.
+        for (rows, cols) in [(1, 1), (6, 3), (30, 120), (33, 7), (70, 2)] {
+            let a = Mat::from_fn(rows, cols, |i, k| ((i * 7 + k * 13) % 17) as f64 - 8.3);
+            let matrix = LaneMatrix::new(a.as_ref());
+            let x: Vec<Lanes<3>> = (0..cols)
+                .map(|k| Lanes(std::array::from_fn(|l| ((k * 3 + l) as f64 * 0.7).sin())))
+                .collect();
+            let mut y = vec![Lanes([f64::NAN; 3]); rows];
+            crate::simd::widest(|| matrix.apply_across(&x, &mut y));
+            for l in 0..3 {
+                let lane: Vec<f64> = x.iter().map(|v| v.0[l]).collect();
+                let mut want = vec![0.0; rows];
+                matrix.apply(&lane, &mut want);
+                for i in 0..rows {
+                    assert_eq!(y[i].0[l], want[i], "row {i} lane {l} of {rows} x {cols}");
                 }
             }
         }

@@ -48,6 +48,21 @@ macro_rules! lane_wise {
 lane_wise!(Add, add, +=);
 lane_wise!(Sub, sub, -=);
 lane_wise!(Mul, mul, *=);
+lane_wise!(Div, div, /=);
+
+impl<const W: usize> Lanes<W> {
+    /// Lane-wise [`f64::max`] (a NaN lane takes the other operand).
+    #[inline(always)]
+    pub(crate) fn max(self, other: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l].max(other.0[l])))
+    }
+
+    /// Lane-wise [`f64::min`] (a NaN lane takes the other operand).
+    #[inline(always)]
+    pub(crate) fn min(self, other: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l].min(other.0[l])))
+    }
+}
 
 /// Calls `f` from a function compiled with the widest vector extension the
 /// processor has (`f` is inlined into it).

@@ -1,7 +1,8 @@
 //! A matrix kept as its nonzero columns per block of [`LANES`] rows, for
 //! products with few nonzeros a row: a connector load reads the 12 DOF of the
 //! two modules it joins, and the output matrices of a chain of modules are
-//! mostly zeros.
+//! mostly zeros. [`SparseLanes::add_product_across`] takes `W` vectors at
+//! once, lanes across the vectors (a lock-step seed group's states).
 
 use crate::simd::{LANES, Lanes};
 
@@ -64,6 +65,32 @@ impl SparseLanes {
     }
 }
 
+impl SparseLanes {
+    /// `y[i] += sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
+    /// entries), each row adding its nonzero terms in column order: lane `l`
+    /// is bitwise [`SparseLanes::add_product`] of the `l`-th lanes, whose extra
+    /// zero terms change no sum that does not start at -0 (round to nearest
+    /// never gives -0 otherwise). Call it inside
+    /// [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
+        assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
+        for (b, y) in y.chunks_mut(LANES).enumerate() {
+            let range = self.starts[b]..self.starts[b + 1];
+            for (r, y) in y.iter_mut().enumerate() {
+                let mut sum = *y;
+                let terms = self.columns[range.clone()]
+                    .iter()
+                    .zip(&self.values[range.clone()]);
+                for (&k, a) in terms.filter(|(_, a)| a.0[r] != 0.0) {
+                    sum = sum + Lanes::splat(a.0[r]) * x[k];
+                }
+                *y = sum;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,5 +121,33 @@ mod tests {
             assert_eq!(y[i], want, "row {i}");
         }
         assert_eq!(y[2], 1.0);
+    }
+
+    #[test]
+    fn products_across_lanes_are_the_products_of_each_lane() {
+        let (rows, cols) = (13, 7);
+        let dense: Vec<f64> = (0..rows * cols)
+            .map(|k| {
+                if k % 3 == 0 {
+                    0.0
+                } else {
+                    (k % 9) as f64 - 4.5
+                }
+            })
+            .collect();
+        let sparse = SparseLanes::new(&dense, cols);
+        let x: Vec<Lanes<2>> = (0..cols)
+            .map(|j| Lanes([(j as f64).sin(), (j as f64).cos() * 1e3]))
+            .collect();
+        let mut y = vec![Lanes([0.5, -2.0]); rows];
+        crate::simd::widest(|| sparse.add_product_across(&x, &mut y));
+        for l in 0..2 {
+            let lane: Vec<f64> = x.iter().map(|v| v.0[l]).collect();
+            let mut want = vec![[0.5, -2.0][l]; rows];
+            sparse.add_product(&lane, &mut want);
+            for i in 0..rows {
+                assert_eq!(y[i].0[l], want[i], "row {i} lane {l}");
+            }
+        }
     }
 }
