@@ -14,6 +14,11 @@
 //! per step. Within the block, each step adds the few lags that reach into the
 //! block's own new velocities. The sum is the same, exact to round-off; only
 //! the order of the additions differs. `b = 1` is the plain direct sum.
+//!
+//! Several inputs with the same kernel (identical modules, and the seeds of a
+//! lock-step group) are its columns: the kernel is stored once and read for
+//! all of them, each column's sum being the product above, the same whatever
+//! the number of columns.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -21,24 +26,35 @@ use faer::{Accum, Mat, MatMut, MatRef, Par};
 #[derive(Debug, Clone)]
 pub(crate) struct BlockedSum {
     n: usize,
+    cols: usize,
     lags: usize,
     block: usize,
     /// `W_k` in reversed lag order, row-major `n x (lags n)`.
     weighted: Vec<f64>,
-    /// Velocities oldest-first; slot `newest` holds the latest one.
+    /// Per column, `capacity` velocities oldest-first; slot `newest` holds the latest one.
     buffer: Vec<f64>,
+    capacity: usize,
     newest: usize,
-    /// Known-velocity part of the current block's histories, `n x block`.
+    /// Known-velocity part of the current block's histories, `n x (cols block)`,
+    /// column `c`'s from column `c block` on.
     known: Mat<f64>,
     /// Position of the next step within the block.
     in_block: usize,
 }
 
 impl BlockedSum {
-    /// From `weighted`, the lags `W_1 .. W_lags` row-major `(lags, n, n)`, with
-    /// `v0` as the first sample (earlier ones are zero), in blocks of `block` steps.
-    pub(crate) fn new(weighted: &[f64], lags: usize, n: usize, block: usize, v0: &[f64]) -> Self {
-        assert!(lags >= 1 && weighted.len() == lags * n * n && v0.len() == n);
+    /// From `weighted`, the lags `W_1 .. W_lags` row-major `(lags, n, n)`, for
+    /// `cols` inputs with `v0` (`[c n + j]`) as their first samples (earlier
+    /// ones are zero), in blocks of `block` steps.
+    pub(crate) fn new(
+        weighted: &[f64],
+        lags: usize,
+        n: usize,
+        cols: usize,
+        block: usize,
+        v0: &[f64],
+    ) -> Self {
+        assert!(lags >= 1 && weighted.len() == lags * n * n && v0.len() == cols * n);
         let block = block.clamp(1, lags);
         let mut reversed = vec![0.0; n * lags * n];
         for k in 1..=lags {
@@ -51,30 +67,48 @@ impl BlockedSum {
         let capacity = 3 * lags + 2 * block;
         let mut sum = Self {
             n,
+            cols,
             lags,
             block,
             weighted: reversed,
-            buffer: vec![0.0; capacity * n],
+            buffer: vec![0.0; cols * capacity * n],
+            capacity,
             newest: lags - 1,
-            known: Mat::zeros(n, block),
+            known: Mat::zeros(n, cols * block),
             in_block: 0,
         };
-        sum.buffer[(lags - 1) * n..lags * n].copy_from_slice(v0);
+        for (c, v0) in v0.chunks_exact(n).enumerate() {
+            sum.column_mut(c)[(lags - 1) * n..lags * n].copy_from_slice(v0);
+        }
         sum
     }
 
-    /// Records the newest velocity (the buffer is compacted when full).
+    fn column(&self, c: usize) -> &[f64] {
+        &self.buffer[c * self.capacity * self.n..(c + 1) * self.capacity * self.n]
+    }
+
+    fn column_mut(&mut self, c: usize) -> &mut [f64] {
+        let size = self.capacity * self.n;
+        &mut self.buffer[c * size..(c + 1) * size]
+    }
+
+    /// Records the newest velocities, `v[c n + j]` for column `c` (the buffer
+    /// is compacted when full).
     pub(crate) fn push(&mut self, v: &[f64]) {
-        let (n, lags) = (self.n, self.lags);
-        if (self.newest + 1 + self.block) * n >= self.buffer.len() {
-            // Keep the last `lags` velocities, at the front; a block in
-            // progress needs only the last `block <= lags` of them.
-            let first = self.newest + 1 - lags;
-            self.buffer.copy_within(first * n..(self.newest + 1) * n, 0);
-            self.newest = lags - 1;
+        let (n, lags, newest) = (self.n, self.lags, self.newest);
+        let full = newest + 1 + self.block >= self.capacity;
+        for (c, v) in v.chunks_exact(n).enumerate() {
+            let column = self.column_mut(c);
+            let mut at = newest + 1;
+            if full {
+                // Keep the last `lags` velocities, at the front; a block in
+                // progress needs only the last `block <= lags` of them.
+                column.copy_within((newest + 1 - lags) * n..(newest + 1) * n, 0);
+                at = lags;
+            }
+            column[at * n..(at + 1) * n].copy_from_slice(v);
         }
-        self.newest += 1;
-        self.buffer[self.newest * n..(self.newest + 1) * n].copy_from_slice(v);
+        self.newest = if full { lags } else { newest + 1 };
     }
 
     /// The kernel's last `count` column blocks: lags `count` down to 1.
@@ -86,44 +120,53 @@ impl BlockedSum {
 
     /// Starts a block: the histories of its steps from the velocities known now.
     fn start_block(&mut self) {
-        let (n, lags, block) = (self.n, self.lags, self.block);
-        // `push` keeps `block` free slots after the newest velocity.
-        self.buffer[(self.newest + 1) * n..(self.newest + block) * n].fill(0.0);
-        let start = (self.newest + 1 - lags) * n;
-        let windows =
-            MatRef::from_column_major_slice_with_stride(&self.buffer[start..], lags * n, block, n);
-        let kernel = MatRef::from_row_major_slice(&self.weighted, n, lags * n);
-        matmul(
-            self.known.as_mut(),
-            Accum::Replace,
-            kernel,
-            windows,
-            1.0,
-            Par::Seq,
-        );
+        let (n, lags, block, newest) = (self.n, self.lags, self.block, self.newest);
+        let size = self.capacity * n;
+        for c in 0..self.cols {
+            // `push` keeps `block` free slots after the newest velocity.
+            let column = &mut self.buffer[c * size..(c + 1) * size];
+            column[(newest + 1) * n..(newest + block) * n].fill(0.0);
+            let windows = MatRef::from_column_major_slice_with_stride(
+                &column[(newest + 1 - lags) * n..],
+                lags * n,
+                block,
+                n,
+            );
+            let kernel = MatRef::from_row_major_slice(&self.weighted, n, lags * n);
+            matmul(
+                self.known.subcols_mut(c * block, block),
+                Accum::Replace,
+                kernel,
+                windows,
+                1.0,
+                Par::Seq,
+            );
+        }
     }
 
-    /// Writes the history `h_t` into `out`, `t` the number of velocities
-    /// pushed (`v0` included); call once per step, before the next push.
+    /// Writes the histories `h_t` into `out[c n + i]`, `t` the number of
+    /// velocities pushed (`v0` included); call once per step, before the next push.
     pub(crate) fn history(&mut self, out: &mut [f64]) {
-        let n = self.n;
+        let (n, newest) = (self.n, self.newest);
         if self.in_block == 0 {
             self.start_block();
         }
         let s = self.in_block;
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = self.known[(i, s)];
-        }
-        if s > 0 {
-            let recent = &self.buffer[(self.newest + 1 - s) * n..(self.newest + 1) * n];
-            matmul(
-                MatMut::from_column_major_slice_mut(out, n, 1),
-                Accum::Add,
-                self.newest_lags(s),
-                MatRef::from_column_major_slice(recent, s * n, 1),
-                1.0,
-                Par::Seq,
-            );
+        for (c, out) in out.chunks_exact_mut(n).enumerate() {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = self.known[(i, c * self.block + s)];
+            }
+            if s > 0 {
+                let recent = &self.column(c)[(newest + 1 - s) * n..(newest + 1) * n];
+                matmul(
+                    MatMut::from_column_major_slice_mut(out, n, 1),
+                    Accum::Add,
+                    self.newest_lags(s),
+                    MatRef::from_column_major_slice(recent, s * n, 1),
+                    1.0,
+                    Par::Seq,
+                );
+            }
         }
         self.in_block = (s + 1) % self.block;
     }

@@ -78,7 +78,7 @@ struct Family {
     m: usize,
     /// The DOFs of each member, in the global numbering.
     members: Vec<Vec<usize>>,
-    near: Vec<BlockedSum>,
+    near: BlockedSum,
     far: Vec<PartitionedFft>,
     /// Weighted lags `W_0 .. W_L` and each member's `v_0`, kept for the
     /// start-up correction when some `v_0` is nonzero.
@@ -110,10 +110,7 @@ impl Family {
         // The first FFT level starts at its partition length; the near sum takes the lags below.
         let near_lags = far.first().map_or(lags, |level| level.first_lag() - 1);
         let near_kernel = &weighted[m * m..(near_lags + 1) * m * m];
-        let near = v0_members
-            .chunks_exact(m)
-            .map(|v0| BlockedSum::new(near_kernel, near_lags, m, near_block, v0))
-            .collect();
+        let near = BlockedSum::new(near_kernel, near_lags, m, cols, near_block, &v0_members);
         let startup = v0_members
             .iter()
             .any(|&v| v != 0.0)
@@ -133,9 +130,7 @@ impl Family {
         for (slot, &i) in self.inputs.iter_mut().zip(self.members.iter().flatten()) {
             *slot = v[i];
         }
-        for (near, v) in self.near.iter_mut().zip(self.inputs.chunks_exact(self.m)) {
-            near.push(v);
-        }
+        self.near.push(&self.inputs);
         for level in &mut self.far {
             level.push(&self.inputs);
         }
@@ -144,9 +139,7 @@ impl Family {
     /// Writes the history into `out` (global numbering); `pushed` samples so far.
     fn history(&mut self, pushed: usize, out: &mut [f64]) {
         let m = self.m;
-        for (near, h) in self.near.iter_mut().zip(self.outputs.chunks_exact_mut(m)) {
-            near.history(h);
-        }
+        self.near.history(&mut self.outputs);
         for level in &mut self.far {
             level.add_history(&mut self.outputs);
         }
@@ -174,8 +167,6 @@ impl Family {
 /// groups of DOFs that the kernel couples.
 #[derive(Debug, Clone)]
 pub struct MemoryConvolution {
-    /// `dt K_0`, row-major `n x n`.
-    k0: Vec<f64>,
     families: Vec<Family>,
     pushed: usize,
 }
@@ -247,7 +238,46 @@ impl MemoryConvolution {
         v0: &[f64],
         evaluation: Evaluation,
     ) -> Self {
-        assert!(n_lags >= 2 && kernel.len() == n_lags * n * n && v0.len() == n);
+        Self::build(kernel, n_lags, n, dt, v0, 1, evaluation)
+    }
+
+    /// The memories of `seeds` systems with this kernel, from rest, as one:
+    /// velocities and histories seed by seed (`[s n + i]`), each family's
+    /// identical groups taken for every seed. Each family's kernel (near lags)
+    /// and spectra (far lags) are then read once for all the seeds, the FFT
+    /// products of a frequency bin going over all the columns at once; each
+    /// column's arithmetic is its own and the same whatever the number of
+    /// seeds, so seed `s` is bitwise a memory of its own.
+    pub(crate) fn for_seeds(
+        kernel: &[f64],
+        n_lags: usize,
+        n: usize,
+        dt: f64,
+        seeds: usize,
+        evaluation: Evaluation,
+    ) -> Self {
+        Self::build(
+            kernel,
+            n_lags,
+            n,
+            dt,
+            &vec![0.0; seeds * n],
+            seeds,
+            evaluation,
+        )
+    }
+
+    /// `seeds` copies, `v0` their initial velocities seed by seed.
+    fn build(
+        kernel: &[f64],
+        n_lags: usize,
+        n: usize,
+        dt: f64,
+        v0: &[f64],
+        seeds: usize,
+        evaluation: Evaluation,
+    ) -> Self {
+        assert!(n_lags >= 2 && kernel.len() == n_lags * n * n && v0.len() == seeds * n);
         let lags = n_lags - 1;
         // (weighted kernel, m, members) of each family.
         let mut families: Vec<(Vec<f64>, usize, Vec<Vec<usize>>)> = Vec::new();
@@ -270,11 +300,21 @@ impl MemoryConvolution {
                 None => families.push((weighted, m, vec![dofs])),
             }
         }
+        let copies = |members: Vec<Vec<usize>>| -> Vec<Vec<usize>> {
+            (0..seeds)
+                .flat_map(|s| {
+                    members
+                        .iter()
+                        .map(move |d| d.iter().map(|i| s * n + i).collect())
+                })
+                .collect()
+        };
         Self {
-            k0: kernel[..n * n].iter().map(|&s| dt * s).collect(),
             families: families
                 .into_iter()
-                .map(|(weighted, m, members)| Family::new(weighted, m, members, v0, evaluation))
+                .map(|(weighted, m, members)| {
+                    Family::new(weighted, m, copies(members), v0, evaluation)
+                })
                 .collect(),
             pushed: 1,
         }
@@ -291,11 +331,6 @@ impl MemoryConvolution {
     /// Number of groups in each family of identical groups.
     pub fn family_sizes(&self) -> Vec<usize> {
         self.families.iter().map(|f| f.members.len()).collect()
-    }
-
-    /// `dt K_0`, row-major: the stepper adds half of it to its damping.
-    pub fn k0_dt(&self) -> &[f64] {
-        &self.k0
     }
 
     /// Records the velocity of the step just taken as the newest sample.
@@ -325,14 +360,6 @@ pub enum Radiation {
 }
 
 impl Radiation {
-    /// `dt K_0`, row-major.
-    pub fn k0_dt(&self) -> &[f64] {
-        match self {
-            Radiation::Convolution(m) => m.k0_dt(),
-            Radiation::StateSpace(m) => m.k0_dt(),
-        }
-    }
-
     /// The history part of the memory force at the next step.
     pub fn history(&mut self, out: &mut [f64]) {
         match self {
@@ -535,7 +562,7 @@ mod tests {
             c: &[1.0],
             states: 1,
         };
-        let mut fitted = StateSpaceMemory::new(fit, &kernel[..1], dt, &[0.0]);
+        let mut fitted = StateSpaceMemory::new(fit, &[0.0]);
         for step in 1..300 {
             let v = [((step * 37) % 17) as f64 - 8.0];
             let (mut h1, mut h2) = ([0.0], [0.0]);

@@ -193,22 +193,38 @@ struct Groups<const K: usize> {
     history: Vec<f64>,
 }
 
+/// The modes of each channel (same input and output), channels in order of
+/// first appearance, then those with most modes first (a stable sort).
+fn channels<const K: usize>(modes: &[Coefficients<K>]) -> Vec<Channel<K>> {
+    let mut channels: Vec<Channel<K>> = Vec::new();
+    for &(coefficients, input, output) in modes {
+        match channels
+            .iter_mut()
+            .find(|c| (c.input, c.output) == (input, output))
+        {
+            Some(channel) => channel.modes.push(coefficients),
+            None => channels.push(Channel {
+                input,
+                output,
+                modes: vec![coefficients],
+            }),
+        }
+    }
+    channels.sort_by_key(|c| std::cmp::Reverse(c.modes.len()));
+    channels
+}
+
+/// The modes of one input and one output.
+struct Channel<const K: usize> {
+    input: usize,
+    output: usize,
+    modes: Vec<[f64; K]>,
+}
+
 impl<const K: usize> Groups<K> {
     /// From `(coefficients, input, output)` per mode.
-    fn new(modes: &[([f64; K], usize, usize)]) -> Self {
-        let mut channels: Vec<Vec<&[f64; K]>> = Vec::new();
-        let mut ends: Vec<(usize, usize)> = Vec::new();
-        for (coefficients, input, output) in modes {
-            match ends.iter().position(|&end| end == (*input, *output)) {
-                Some(c) => channels[c].push(coefficients),
-                None => {
-                    channels.push(vec![coefficients]);
-                    ends.push((*input, *output));
-                }
-            }
-        }
-        let mut order: Vec<usize> = (0..channels.len()).collect();
-        order.sort_by_key(|&c| std::cmp::Reverse(channels[c].len())); // stable
+    fn new(modes: &[Coefficients<K>]) -> Self {
+        let channels = channels(modes);
         let mut groups = Self {
             rows: Vec::new(),
             coefficients: Vec::new(),
@@ -218,13 +234,13 @@ impl<const K: usize> Groups<K> {
             channels: channels.len(),
             history: Vec::new(),
         };
-        for group in order.chunks(LANES) {
-            let rows = channels[group[0]].len();
+        for group in channels.chunks(LANES) {
+            let rows = group[0].modes.len();
             groups.rows.push(rows);
             for r in 0..rows {
                 let mut row = [Lanes::ZERO; K];
-                for (l, &c) in group.iter().enumerate() {
-                    if let Some(mode) = channels[c].get(r) {
+                for (l, channel) in group.iter().enumerate() {
+                    if let Some(mode) = channel.modes.get(r) {
                         for (k, &value) in mode.iter().enumerate() {
                             row[k].0[l] = value;
                         }
@@ -234,7 +250,7 @@ impl<const K: usize> Groups<K> {
                 groups.state.push([Lanes::ZERO; 2]);
             }
             for l in 0..LANES {
-                let (input, output) = group.get(l).map_or((0, 0), |&c| ends[c]);
+                let (input, output) = group.get(l).map_or((0, 0), |c| (c.input, c.output));
                 groups.input.push(input);
                 groups.output.push(output);
             }
@@ -274,6 +290,29 @@ impl<const K: usize> Groups<K> {
     }
 }
 
+/// A damped rotation's step, `z <- [[a11, -a21], [a21, a11]] z + [b1, 0] u`
+/// from its `[a11, a21, b1, c1, c2]`: the same operations as [`general`]'s
+/// (`-a21 x2` is `a12 x2`, and `b2 u` is zero).
+#[inline(always)]
+fn rotate<const W: usize>(
+    &[a11, a21, b1, _, _]: &[Lanes<W>; 5],
+    [x1, x2]: [Lanes<W>; 2],
+    u: Lanes<W>,
+) -> [Lanes<W>; 2] {
+    [a11 * x1 - a21 * x2 + b1 * u, a21 * x1 + a11 * x2]
+}
+
+/// A two-state mode's step, `z <- [[a11, a12], [a21, a22]] z + [b1, b2] u`
+/// from its `[a11, a12, a21, a22, b1, b2, c1, c2]`.
+#[inline(always)]
+fn general<const W: usize>(
+    &[a11, a12, a21, a22, b1, b2, _, _]: &[Lanes<W>; 8],
+    [x1, x2]: [Lanes<W>; 2],
+    u: Lanes<W>,
+) -> [Lanes<W>; 2] {
+    [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
+}
+
 /// The modes: damped rotations with 5 coefficients a mode (the modal form of
 /// a per-entry fit), any other with 8.
 #[derive(Debug, Clone)]
@@ -283,15 +322,41 @@ struct Modes {
     general: Groups<8>,
 }
 
+/// A mode's coefficients, input and output.
+type Coefficients<const K: usize> = ([f64; K], usize, usize);
+
+/// `modes` as damped rotations and the others, each in order.
+fn by_kind(modes: &[Mode]) -> (Vec<Coefficients<5>>, Vec<Coefficients<8>>) {
+    let (mut rotations, mut general) = (Vec::new(), Vec::new());
+    for mode in modes {
+        match mode.rotation() {
+            Some(rotation) => rotations.push((rotation, mode.input, mode.output)),
+            None => general.push((mode.coefficients, mode.input, mode.output)),
+        }
+    }
+    (rotations, general)
+}
+
+/// The diagonal blocks of `fit`'s `A` on `n` inputs: the modes, and the others.
+fn split(fit: &StateSpaceView<'_>, n: usize) -> (Vec<Mode>, Vec<Block>) {
+    let mut modes = Vec::new();
+    let blocks = diagonal_blocks(fit.a, fit.states)
+        .iter()
+        .map(|rows| Block::new(fit, n, rows))
+        .filter(|block| match Mode::of(block) {
+            Some(mode) => {
+                modes.push(mode);
+                false
+            }
+            None => true,
+        })
+        .collect();
+    (modes, blocks)
+}
+
 impl Modes {
     fn new(modes: &[Mode]) -> Self {
-        let (mut rotations, mut general) = (Vec::new(), Vec::new());
-        for mode in modes {
-            match mode.rotation() {
-                Some(rotation) => rotations.push((rotation, mode.input, mode.output)),
-                None => general.push((mode.coefficients, mode.input, mode.output)),
-            }
-        }
+        let (rotations, general) = by_kind(modes);
         Self {
             count: modes.len(),
             rotations: Groups::new(&rotations),
@@ -299,20 +364,13 @@ impl Modes {
         }
     }
 
-    /// `z <- A z + B v`, and each channel's history from the new states (the
-    /// same operations either way: `-a21 x2` is `a12 x2`, and `b2 u` is zero).
+    /// `z <- A z + B v`, and each channel's history from the new states.
     fn push(&mut self, v: &[f64]) {
         crate::simd::widest(
             #[inline(always)]
             || {
-                self.rotations
-                    .push(v, |&[a11, a21, b1, _, _], [x1, x2], u| {
-                        [a11 * x1 - a21 * x2 + b1 * u, a21 * x1 + a11 * x2]
-                    });
-                self.general
-                    .push(v, |&[a11, a12, a21, a22, b1, b2, _, _], [x1, x2], u| {
-                        [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
-                    });
+                self.rotations.push(v, rotate);
+                self.general.push(v, general);
             },
         );
     }
@@ -325,30 +383,16 @@ impl Modes {
 
 #[derive(Debug, Clone)]
 pub struct StateSpaceMemory {
-    k0: Vec<f64>,
     modes: Modes,
     blocks: Vec<Block>,
 }
 
 impl StateSpaceMemory {
-    /// From `fit` (`A`, `B`, `C` row-major), `k0` the kernel at t = 0 (row-major
-    /// n x n, for the implicit current-step term); starts from `v0`.
-    pub fn new(fit: StateSpaceView<'_>, k0: &[f64], dt: f64, v0: &[f64]) -> Self {
-        let n = v0.len();
-        let mut modes = Vec::new();
-        let blocks = diagonal_blocks(fit.a, fit.states)
-            .iter()
-            .map(|rows| Block::new(&fit, n, rows))
-            .filter(|block| match Mode::of(block) {
-                Some(mode) => {
-                    modes.push(mode);
-                    false
-                }
-                None => true,
-            })
-            .collect();
+    /// From `fit` (`A`, `B`, `C` row-major; the kernel's current-step term
+    /// `dt K_0 / 2` is the stepper's), starting from `v0`.
+    pub fn new(fit: StateSpaceView<'_>, v0: &[f64]) -> Self {
+        let (modes, blocks) = split(&fit, v0.len());
         let mut memory = Self {
-            k0: k0.iter().map(|&s| dt * s).collect(),
             modes: Modes::new(&modes),
             blocks,
         };
@@ -367,11 +411,6 @@ impl StateSpaceMemory {
         )
     }
 
-    /// `dt K_0`, row-major.
-    pub fn k0_dt(&self) -> &[f64] {
-        &self.k0
-    }
-
     /// `z <- A z + B v`.
     pub fn push(&mut self, v: &[f64]) {
         self.modes.push(v);
@@ -383,6 +422,131 @@ impl StateSpaceMemory {
         out.fill(0.0);
         self.modes.add_history(out);
         self.blocks.iter().for_each(|b| b.add_history(out));
+    }
+}
+
+/// One kind of modes of a lock-step group of `W` seeds ([`crate::lockstep`]),
+/// lanes across the seeds: channel by channel (in the order of [`Groups`]),
+/// each mode's `K` coefficients are broadcast once for all the seeds, and each
+/// lane sums its seed's channel history over the channel's modes in order, so
+/// a lane is bitwise the one-seed [`Groups`] (whose padding modes add zeros).
+#[derive(Debug, Clone)]
+struct SeedGroups<const K: usize, const W: usize> {
+    /// Per channel: input, output and number of modes.
+    channels: Vec<(usize, usize, usize)>,
+    /// The modes' coefficients, channel after channel.
+    coefficients: Vec<[f64; K]>,
+    /// Per mode: `[z1, z2]`, a seed a lane.
+    state: Vec<[Lanes<W>; 2]>,
+    /// Per channel: `sum c1 z1 + c2 z2` after the last push.
+    history: Vec<Lanes<W>>,
+}
+
+impl<const K: usize, const W: usize> SeedGroups<K, W> {
+    fn new(modes: &[Coefficients<K>]) -> Self {
+        let channels = channels(modes);
+        Self {
+            history: vec![Lanes::ZERO; channels.len()],
+            state: vec![[Lanes::ZERO; 2]; modes.len()],
+            coefficients: channels.iter().flat_map(|c| c.modes.clone()).collect(),
+            channels: channels
+                .iter()
+                .map(|c| (c.input, c.output, c.modes.len()))
+                .collect(),
+        }
+    }
+
+    /// As [`Groups::push`], `v` a seed a lane.
+    #[inline(always)]
+    fn push(
+        &mut self,
+        v: &[Lanes<W>],
+        update: impl Fn(&[Lanes<W>; K], [Lanes<W>; 2], Lanes<W>) -> [Lanes<W>; 2],
+    ) {
+        let mut at = 0;
+        for (&(input, _, count), history) in self.channels.iter().zip(&mut self.history) {
+            let u = v[input];
+            let mut sum = Lanes::ZERO;
+            let modes = self.coefficients[at..at + count].iter();
+            for (row, z) in modes.zip(&mut self.state[at..at + count]) {
+                let row = row.map(Lanes::splat);
+                let [z1, z2] = update(&row, *z, u);
+                sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
+                *z = [z1, z2];
+            }
+            *history = sum;
+            at += count;
+        }
+    }
+
+    #[inline(always)]
+    fn add_history(&self, out: &mut [Lanes<W>]) {
+        for (&(_, output, _), &h) in self.channels.iter().zip(&self.history) {
+            out[output] = out[output] + h;
+        }
+    }
+}
+
+/// The state-space memory of a lock-step group of `W` seeds, a seed a lane,
+/// from rest: lane `l` is bitwise a [`StateSpaceMemory`] of seed `l` (the
+/// modes in [`SeedGroups`], the other diagonal blocks, rare, one copy a lane).
+#[derive(Debug, Clone)]
+pub(crate) struct SeedStateSpace<const W: usize> {
+    rotations: SeedGroups<5, W>,
+    general: SeedGroups<8, W>,
+    /// Per lane, the blocks that are not modes, and that lane's `v` and `h`.
+    blocks: Vec<Vec<Block>>,
+    lane: Vec<f64>,
+}
+
+impl<const W: usize> SeedStateSpace<W> {
+    /// From `fit` on `n` inputs, at rest.
+    pub(crate) fn new(fit: &StateSpaceView<'_>, n: usize) -> Self {
+        let (modes, blocks) = split(fit, n);
+        let (rotations, general) = by_kind(&modes);
+        let mut memory = Self {
+            rotations: SeedGroups::new(&rotations),
+            general: SeedGroups::new(&general),
+            blocks: if blocks.is_empty() {
+                Vec::new()
+            } else {
+                vec![blocks; W]
+            },
+            lane: vec![0.0; n],
+        };
+        // As `StateSpaceMemory::new` from rest: half of v_0 = 0.
+        crate::simd::widest(|| memory.push(&vec![Lanes::ZERO; n]));
+        memory
+    }
+
+    /// `z <- A z + B v`. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn push(&mut self, v: &[Lanes<W>]) {
+        self.rotations.push(v, rotate);
+        self.general.push(v, general);
+        for (l, blocks) in self.blocks.iter_mut().enumerate() {
+            for (x, v) in self.lane.iter_mut().zip(v) {
+                *x = v.0[l];
+            }
+            blocks.iter_mut().for_each(|b| b.push(&self.lane));
+        }
+    }
+
+    /// `out = C z`. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn history(&mut self, out: &mut [Lanes<W>]) {
+        out.fill(Lanes::ZERO);
+        self.rotations.add_history(out);
+        self.general.add_history(out);
+        for (l, blocks) in self.blocks.iter().enumerate() {
+            for (h, out) in self.lane.iter_mut().zip(out.iter()) {
+                *h = out.0[l];
+            }
+            blocks.iter().for_each(|b| b.add_history(&mut self.lane));
+            for (h, out) in self.lane.iter().zip(out.iter_mut()) {
+                out.0[l] = *h;
+            }
+        }
     }
 }
 
@@ -407,7 +571,7 @@ mod tests {
                 c: &c,
                 states: 3,
             };
-            let mut memory = StateSpaceMemory::new(fit, &[0.0; 4], 0.1, &[0.0, 0.0]);
+            let mut memory = StateSpaceMemory::new(fit, &[0.0, 0.0]);
             assert_eq!(memory.block_sizes(), split);
             let mut z = [0.0; 3];
             for step in 0..20 {
@@ -460,7 +624,7 @@ mod mode_layout_tests {
             c: &c,
             states: q,
         };
-        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n * n], 0.1, &vec![0.0; n]);
+        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n]);
         assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
         let rot_modes: usize = memory.modes.rotations.rows.len();
         assert_eq!(

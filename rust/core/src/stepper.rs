@@ -74,37 +74,32 @@ fn square(data: &[f64], n: usize) -> Mat<f64> {
     MatRef::from_row_major_slice(data, n, n).to_owned()
 }
 
-impl Stepper {
-    /// Starts a run at `x0`, `v0` under the force `f0` at t = 0; the initial
-    /// acceleration solves `M a_0 = f0 - B v0 - C x0` (the memory force is zero at t = 0).
-    pub fn new(
-        system: &System<'_>,
-        scheme: Scheme,
-        x0: &[f64],
-        v0: &[f64],
-        f0: &[f64],
-    ) -> Result<Self> {
+/// The matrices of the implicit step, which depend on the system and the
+/// scheme only: shared by a run ([`Stepper`]) and by the seed groups of a
+/// campaign ([`crate::lockstep`]).
+pub(crate) struct Iteration {
+    /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`: `a_{n+1} = gain work`.
+    pub(crate) gain: LaneMatrix,
+    /// `dt K_0 / 2` when `alpha_f != 0`, to form `R_{n+1}`.
+    pub(crate) k0_half: Option<LaneMatrix>,
+    mass: Llt<f64>,
+    damping: Mat<f64>,
+    stiffness: Mat<f64>,
+}
+
+impl Iteration {
+    /// Factorises the iteration matrix of `system` (its mass must be symmetric
+    /// positive definite, the matrix not singular).
+    pub(crate) fn new(system: &System<'_>, scheme: Scheme) -> Result<Self> {
         let (n, dt) = (system.n, system.dt);
         let mass = square(system.mass, n);
         let damping = square(system.damping, n);
         let stiffness = square(system.stiffness, n);
         let mass_factor = factor_spd(&mass)?;
 
-        let memory = system.kernel.map(|(kernel, n_lags)| {
-            let k0 = &kernel[..n * n];
-            match (system.state_space, system.memory_block) {
-                (Some(fit), _) => Radiation::StateSpace(StateSpaceMemory::new(fit, k0, dt, v0)),
-                (None, 0) => {
-                    Radiation::Convolution(MemoryConvolution::new(kernel, n_lags, n, dt, v0))
-                }
-                (None, block) => Radiation::Convolution(MemoryConvolution::with_block(
-                    kernel, n_lags, n, dt, v0, block,
-                )),
-            }
-        });
-        let k0_half = memory
-            .as_ref()
-            .map(|m| square(m.k0_dt(), n) * faer::Scale(0.5));
+        let k0_half = system
+            .kernel
+            .map(|(kernel, _)| square(&kernel[..n * n], n) * faer::Scale(dt) * faer::Scale(0.5));
         let effective_damping = match &k0_half {
             Some(k) => &damping + k,
             None => damping.clone(),
@@ -137,21 +132,6 @@ impl Stepper {
         known.subcols_mut(n, n).copy_from(&on_velocity);
         known.subcols_mut(2 * n, n).copy_from(&on_acceleration);
 
-        // a_0 = M^{-1} (f0 - B v0 - C x0)
-        let mut a0 = Mat::from_fn(n, 1, |i, _| f0[i]);
-        let x = MatRef::from_column_major_slice(x0, n, 1);
-        let v = MatRef::from_column_major_slice(v0, n, 1);
-        matmul(a0.as_mut(), Accum::Add, &damping, v, -1.0, Par::Seq);
-        matmul(a0.as_mut(), Accum::Add, &stiffness, x, -1.0, Par::Seq);
-        let a0 = mass_factor.solve(&a0);
-
-        let mut work = vec![0.0; n];
-        work.extend_from_slice(x0);
-        work.extend_from_slice(v0);
-        work.extend((0..n).map(|i| a0[(i, 0)]));
-        if !work.iter().all(|s| s.is_finite()) {
-            return Err(Error::Diverged { step: 0, time: 0.0 });
-        }
         let inverse = lu.solve(Mat::<f64>::identity(n, n));
         let mut gain = Mat::zeros(n, 4 * n);
         gain.subcols_mut(0, n).copy_from(&inverse);
@@ -164,15 +144,69 @@ impl Stepper {
             Par::Seq,
         );
         Ok(Self {
+            gain: LaneMatrix::new(gain.as_ref()),
+            k0_half: k0_half
+                .filter(|_| alpha_f != 0.0)
+                .map(|k| LaneMatrix::new(k.as_ref())),
+            mass: mass_factor,
+            damping,
+            stiffness,
+        })
+    }
+
+    /// The acceleration solving `M a_0 = f0 - B v0 - C x0` (the memory force is
+    /// zero at t = 0).
+    pub(crate) fn initial_acceleration(&self, x0: &[f64], v0: &[f64], f0: &[f64]) -> Vec<f64> {
+        let n = x0.len();
+        let mut a0 = Mat::from_fn(n, 1, |i, _| f0[i]);
+        let x = MatRef::from_column_major_slice(x0, n, 1);
+        let v = MatRef::from_column_major_slice(v0, n, 1);
+        matmul(a0.as_mut(), Accum::Add, &self.damping, v, -1.0, Par::Seq);
+        matmul(a0.as_mut(), Accum::Add, &self.stiffness, x, -1.0, Par::Seq);
+        let a0 = self.mass.solve(&a0);
+        (0..n).map(|i| a0[(i, 0)]).collect()
+    }
+}
+
+impl Stepper {
+    /// Starts a run at `x0`, `v0` under the force `f0` at t = 0; the initial
+    /// acceleration solves `M a_0 = f0 - B v0 - C x0` (the memory force is zero at t = 0).
+    pub fn new(
+        system: &System<'_>,
+        scheme: Scheme,
+        x0: &[f64],
+        v0: &[f64],
+        f0: &[f64],
+    ) -> Result<Self> {
+        let (n, dt) = (system.n, system.dt);
+        let iteration = Iteration::new(system, scheme)?;
+        let memory =
+            system.kernel.map(
+                |(kernel, n_lags)| match (system.state_space, system.memory_block) {
+                    (Some(fit), _) => Radiation::StateSpace(StateSpaceMemory::new(fit, v0)),
+                    (None, 0) => {
+                        Radiation::Convolution(MemoryConvolution::new(kernel, n_lags, n, dt, v0))
+                    }
+                    (None, block) => Radiation::Convolution(MemoryConvolution::with_block(
+                        kernel, n_lags, n, dt, v0, block,
+                    )),
+                },
+            );
+        let mut work = vec![0.0; n];
+        work.extend_from_slice(x0);
+        work.extend_from_slice(v0);
+        work.extend(iteration.initial_acceleration(x0, v0, f0));
+        if !work.iter().all(|s| s.is_finite()) {
+            return Err(Error::Diverged { step: 0, time: 0.0 });
+        }
+        Ok(Self {
             n,
             dt,
             scheme,
             work,
-            gain: LaneMatrix::new(gain.as_ref()),
+            gain: iteration.gain,
             memory,
-            k0_half: k0_half
-                .filter(|_| alpha_f != 0.0)
-                .map(|k| LaneMatrix::new(k.as_ref())),
+            k0_half: iteration.k0_half,
             memory_force: vec![0.0; n],
             force: f0.to_vec(),
             history: vec![0.0; n],
