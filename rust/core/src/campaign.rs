@@ -11,20 +11,22 @@
 //! history once ([`Schedule::offset`]), each seed also gets the statistics of
 //! its outputs with the offset added, at the cost of the statistics alone.
 //!
-//! Each seed runs on one thread from start to end with no arithmetic shared
-//! with other seeds, so its result is bitwise the same whatever the number of
-//! threads or seeds in the call. (Inside a seed the memory is already cheap:
-//! blocked near lags, FFT far lags, identical modules together; see
-//! [`crate::memory`].)
+//! Seeds run in lock-step groups of [`GROUP`] on the threads
+//! ([`crate::lockstep`]): the seeds are dealt into groups in order, the last
+//! one padded with inert seeds, and each group runs on one thread from start
+//! to end, every shared coefficient read once a step for its seeds. A seed's
+//! arithmetic is its own lane, in a fixed order, so its result is bitwise the
+//! same whatever the number of threads, the seeds in the call or its group.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
+use crate::lockstep::{GROUP, Group, SeedLanes, Shared};
 use crate::model::Model;
-use crate::stepper::Stepper;
-use crate::waves::WaveForce;
+use crate::simd::Lanes;
+use crate::waves::SeedWaves;
 
 /// One seed's harmonic components: `omega` (rad/s, `n_c`), and the real and
 /// imaginary parts of `c` (N per DOF, row-major `n_c x n`).
@@ -81,18 +83,21 @@ pub struct Statistics {
     pub cycles: Vec<usize>,
 }
 
-/// Welford's running mean and variance, with extremes and cycle peaks.
+/// Welford's running mean and variance, with extremes and cycle peaks, of
+/// every seed of a group at once (a seed a lane, each lane's arithmetic that
+/// of one seed alone: the division of the mean's update is lane-wise).
 struct Running {
     count: f64,
-    mean: Vec<f64>,
-    m2: Vec<f64>,
-    max: Vec<f64>,
-    min: Vec<f64>,
+    mean: Vec<SeedLanes>,
+    m2: Vec<SeedLanes>,
+    max: Vec<SeedLanes>,
+    min: Vec<SeedLanes>,
     keep: usize,
     /// Each output's previous sample and the maximum of its current cycle
     /// (NaN before the first up-crossing).
-    previous: Vec<f64>,
-    cycle_max: Vec<f64>,
+    previous: Vec<SeedLanes>,
+    cycle_max: Vec<SeedLanes>,
+    /// Per output and seed (`[k GROUP + s]`), the kept peaks and the cycles.
     peaks: Vec<Vec<f64>>,
     cycles: Vec<usize>,
 }
@@ -102,68 +107,79 @@ impl Running {
         let tracked = if keep > 0 { n } else { 0 };
         Self {
             count: 0.0,
-            mean: vec![0.0; n],
-            m2: vec![0.0; n],
-            max: vec![f64::NEG_INFINITY; n],
-            min: vec![f64::INFINITY; n],
+            mean: vec![Lanes::ZERO; n],
+            m2: vec![Lanes::ZERO; n],
+            max: vec![Lanes::splat(f64::NEG_INFINITY); n],
+            min: vec![Lanes::splat(f64::INFINITY); n],
             keep,
-            previous: vec![f64::NAN; tracked],
-            cycle_max: vec![f64::NAN; tracked],
-            peaks: vec![Vec::new(); tracked],
-            cycles: vec![0; tracked],
+            previous: vec![Lanes::splat(f64::NAN); tracked],
+            cycle_max: vec![Lanes::splat(f64::NAN); tracked],
+            peaks: vec![Vec::new(); tracked * GROUP],
+            cycles: vec![0; tracked * GROUP],
         }
     }
 
-    /// Follows output `k`'s zero up-crossing cycles; a finished cycle's maximum
-    /// joins the kept peaks when it is among the `keep` largest.
-    fn track_peak(&mut self, k: usize, value: f64) {
-        if self.previous[k] < 0.0 && value >= 0.0 {
-            let peak = self.cycle_max[k];
-            if !peak.is_nan() {
-                self.cycles[k] += 1;
-                let peaks = &mut self.peaks[k];
-                if peaks.len() < self.keep || peak > peaks[peaks.len() - 1] {
-                    let at = peaks.partition_point(|&p| p >= peak);
-                    peaks.insert(at, peak);
-                    peaks.truncate(self.keep);
+    /// Follows output `k`'s zero up-crossing cycles for the seeds of `active`
+    /// lanes; a finished cycle's maximum joins the kept peaks when it is among
+    /// the `keep` largest.
+    #[inline(always)]
+    fn track_peaks(&mut self, k: usize, value: SeedLanes, active: &[bool; GROUP]) {
+        let (previous, cycle_max) = (&mut self.previous[k].0, &mut self.cycle_max[k].0);
+        for s in (0..GROUP).filter(|&s| active[s]) {
+            let value = value.0[s];
+            if previous[s] < 0.0 && value >= 0.0 {
+                let peak = cycle_max[s];
+                if !peak.is_nan() {
+                    self.cycles[k * GROUP + s] += 1;
+                    let peaks = &mut self.peaks[k * GROUP + s];
+                    if peaks.len() < self.keep || peak > peaks[peaks.len() - 1] {
+                        let at = peaks.partition_point(|&p| p >= peak);
+                        peaks.insert(at, peak);
+                        peaks.truncate(self.keep);
+                    }
                 }
+                cycle_max[s] = value;
+            } else if !cycle_max[s].is_nan() {
+                cycle_max[s] = cycle_max[s].max(value);
             }
-            self.cycle_max[k] = value;
-        } else if !self.cycle_max[k].is_nan() {
-            self.cycle_max[k] = self.cycle_max[k].max(value);
+            previous[s] = value;
         }
-        self.previous[k] = value;
     }
 
-    fn add(&mut self, y: &[f64]) {
+    /// Adds a sample of every output, a seed a lane (the peaks of the
+    /// `active` lanes only).
+    #[inline(always)]
+    fn add(&mut self, y: &[SeedLanes], active: &[bool; GROUP]) {
         self.count += 1.0;
+        let count = Lanes::splat(self.count);
         for (k, &value) in y.iter().enumerate() {
             let delta = value - self.mean[k];
-            self.mean[k] += delta / self.count;
-            self.m2[k] += delta * (value - self.mean[k]);
+            self.mean[k] = self.mean[k] + delta / count;
+            self.m2[k] = self.m2[k] + delta * (value - self.mean[k]);
             self.max[k] = self.max[k].max(value);
             self.min[k] = self.min[k].min(value);
         }
         if self.keep > 0 {
             for (k, &value) in y.iter().enumerate() {
-                self.track_peak(k, value);
+                self.track_peaks(k, value, active);
             }
         }
     }
 
-    fn finish(self) -> Statistics {
+    /// Seed `s`'s statistics.
+    fn finish(&self, s: usize) -> Statistics {
         let count = self.count.max(1.0);
+        let lane = |values: &[SeedLanes]| values.iter().map(|v| v.0[s]).collect();
+        let tracked = self.previous.len();
         Statistics {
-            std: self.m2.iter().map(|m| (m / count).sqrt()).collect(),
-            max: self.max,
-            min: self.min,
-            mean: self.mean,
-            peaks: self.peaks,
-            cycles: if self.keep > 0 {
-                self.cycles
-            } else {
-                Vec::new()
-            },
+            std: self.m2.iter().map(|m| (m.0[s] / count).sqrt()).collect(),
+            max: lane(&self.max),
+            min: lane(&self.min),
+            mean: lane(&self.mean),
+            peaks: (0..tracked)
+                .map(|k| self.peaks[k * GROUP + s].clone())
+                .collect(),
+            cycles: (0..tracked).map(|k| self.cycles[k * GROUP + s]).collect(),
         }
     }
 }
@@ -255,8 +271,152 @@ fn window_row<'v>(window: Option<(usize, ArrayView<'v>)>, step: usize) -> Option
     Some(&rows.data[r * width..(r + 1) * width])
 }
 
-/// Runs one seed (with `record`, keeping its output history). `cancel` is
-/// polled every 1024 steps.
+/// The seeds of one group (at most [`GROUP`]), `record`ed ones keeping their
+/// output history; `done` counts each seed as it ends. `cancel` is polled
+/// every 1024 steps.
+fn run_group(
+    shared: &Shared<'_>,
+    schedule: &Schedule<'_>,
+    seeds: &[Harmonics<'_>],
+    record: &[bool],
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+) -> Vec<SeedOutcome> {
+    let model = shared.model;
+    let (n, dt, n_out) = (model.n, model.dt, model.n_outputs);
+    let mut outcomes: Vec<Option<SeedOutcome>> = vec![None; seeds.len()];
+    let mut histories: Vec<Vec<f64>> = vec![Vec::new(); seeds.len()];
+    for (s, seed) in seeds.iter().enumerate() {
+        let samples = schedule.n_steps * n_out;
+        let reserved = match record.get(s) {
+            Some(true) => histories[s]
+                .try_reserve_exact(samples)
+                .map_err(|_| Error::Parameter {
+                    argument: "record",
+                    expected: "an output history that fits in memory (samples)",
+                    value: samples as f64,
+                }),
+            _ => Ok(()),
+        };
+        if let Err(err) = check(model, schedule, seed).and(reserved) {
+            outcomes[s] = Some(Err(err));
+        }
+    }
+    // Lanes past the seeds and of refused seeds are inert: no waves, no results.
+    let mut active: [bool; GROUP] =
+        std::array::from_fn(|s| s < seeds.len() && outcomes[s].is_none());
+    let none = Harmonics {
+        omega: &[],
+        real: &[],
+        imag: &[],
+    };
+    let lanes: Vec<Harmonics> = (0..seeds.len())
+        .map(|s| if active[s] { seeds[s] } else { none })
+        .collect();
+    let mut waves = SeedWaves::<GROUP>::new(&lanes, n, dt);
+    let mut force_at = |step: usize, force: &mut [SeedLanes]| {
+        let t = step as f64 * dt;
+        force.copy_from_slice(waves.at(step));
+        if schedule.ramp > 0.0 && t < schedule.ramp {
+            let r = Lanes::splat(0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos()));
+            force.iter_mut().for_each(|f| *f = *f * r);
+        }
+        if let Some(row) = window_row(schedule.extra, step) {
+            force
+                .iter_mut()
+                .zip(row)
+                .for_each(|(f, &e)| *f = *f + Lanes::splat(e));
+        }
+    };
+    let mut end = |s: usize, outcome: SeedOutcome, active: &mut [bool; GROUP]| {
+        outcomes[s] = Some(outcome);
+        active[s] = false;
+        done.fetch_add(1, Ordering::Relaxed);
+    };
+    let mut force = vec![Lanes::ZERO; n];
+    crate::simd::widest(|| force_at(0, &mut force));
+    let (mut group, mut finite) = Group::new(shared, &force);
+    let mut stats = Running::new(n_out, schedule.peaks);
+    let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
+    let recording = (0..seeds.len()).any(|s| active[s] && record.get(s) == Some(&true));
+    let (mut y, mut shifted) = (vec![Lanes::ZERO; n_out], vec![Lanes::ZERO; n_out]);
+    crate::simd::widest(
+        #[inline(always)]
+        || {
+            for step in 0..schedule.n_steps {
+                if step > 0 {
+                    force_at(step, &mut force);
+                    finite = group.step(&force);
+                }
+                for s in 0..GROUP {
+                    if active[s] && !finite[s] {
+                        let time = step as f64 * dt;
+                        end(s, Err(Error::Diverged { step, time }), &mut active);
+                    }
+                }
+                if !active.contains(&true) {
+                    break;
+                }
+                if step >= schedule.discard || recording {
+                    model.output_across(group.displacement(), group.velocity(), &mut y);
+                }
+                if step >= schedule.discard {
+                    stats.add(&y, &active);
+                    if let Some(running) = &mut offset_stats {
+                        match window_row(schedule.offset, step) {
+                            Some(added) => {
+                                shifted
+                                    .iter_mut()
+                                    .zip(&y)
+                                    .zip(added)
+                                    .for_each(|((s, &y), &a)| *s = y + Lanes::splat(a));
+                                running.add(&shifted, &active);
+                            }
+                            None => running.add(&y, &active),
+                        }
+                    }
+                }
+                if recording {
+                    for (s, history) in histories.iter_mut().enumerate() {
+                        if active[s] && record[s] {
+                            history.extend(y.iter().map(|y| y.0[s]));
+                        }
+                    }
+                }
+                if step % 1024 == 0 && cancel.load(Ordering::Relaxed) {
+                    for s in 0..GROUP {
+                        if active[s] {
+                            end(s, Err(Error::Cancelled), &mut active);
+                        }
+                    }
+                }
+            }
+        },
+    );
+    for s in (0..GROUP).filter(|&s| active[s]).collect::<Vec<_>>() {
+        let statistics = std::iter::once(&stats)
+            .chain(&offset_stats)
+            .map(|running| running.finish(s))
+            .collect();
+        let history = std::mem::take(&mut histories[s]);
+        end(
+            s,
+            Ok(SeedRun {
+                statistics,
+                history,
+            }),
+            &mut active,
+        );
+    }
+    outcomes
+        .into_iter()
+        .map(|o| o.unwrap_or(Err(Error::Cancelled)))
+        .collect()
+}
+
+/// Runs one seed (with `record`, keeping its output history), in a group of
+/// its own: its result is bitwise the same as in any group of
+/// [`run_seeds`]. `cancel` is polled every 1024 steps.
 pub fn run_seed(
     model: &Model<'_>,
     schedule: &Schedule<'_>,
@@ -265,81 +425,16 @@ pub fn run_seed(
     cancel: &AtomicBool,
 ) -> SeedOutcome {
     check(model, schedule, harmonics)?;
-    let (n, dt, n_out) = (model.n, model.dt, model.n_outputs);
-    let mut force = vec![0.0; n];
-    let mut waves = WaveForce::new(harmonics, n, dt);
-    let mut force_at = |step: usize, force: &mut [f64]| {
-        let t = step as f64 * dt;
-        force.copy_from_slice(waves.at(step));
-        if schedule.ramp > 0.0 && t < schedule.ramp {
-            let r = 0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos());
-            force.iter_mut().for_each(|f| *f *= r);
-        }
-        if let Some(row) = window_row(schedule.extra, step) {
-            force.iter_mut().zip(row).for_each(|(f, e)| *f += e);
-        }
-    };
-    force_at(0, &mut force);
-    let zeros = vec![0.0; n];
-    let mut stepper = Stepper::new(&model.system(), model.scheme, &zeros, &zeros, &force)?;
-    let mut stats = Running::new(n_out, schedule.peaks);
-    let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
-    let mut history = Vec::new();
-    if record {
-        let samples = schedule.n_steps * n_out;
-        history
-            .try_reserve_exact(samples)
-            .map_err(|_| Error::Parameter {
-                argument: "record",
-                expected: "an output history that fits in memory (samples)",
-                value: samples as f64,
-            })?;
-    }
-    let (mut y, mut shifted) = (vec![0.0; n_out], vec![0.0; n_out]);
-    for step in 0..schedule.n_steps {
-        if step > 0 {
-            force_at(step, &mut force);
-            stepper.step(&force)?;
-        }
-        if step >= schedule.discard || record {
-            model.output(stepper.displacement(), stepper.velocity(), &mut y);
-        }
-        if step >= schedule.discard {
-            stats.add(&y);
-            if let Some(running) = &mut offset_stats {
-                match window_row(schedule.offset, step) {
-                    Some(added) => {
-                        shifted
-                            .iter_mut()
-                            .zip(&y)
-                            .zip(added)
-                            .for_each(|((s, y), a)| *s = y + a);
-                        running.add(&shifted);
-                    }
-                    None => running.add(&y),
-                }
-            }
-        }
-        if record {
-            history.extend_from_slice(&y);
-        }
-        if step % 1024 == 0 && cancel.load(Ordering::Relaxed) {
-            return Err(Error::Cancelled);
-        }
-    }
-    let statistics = std::iter::once(stats)
-        .chain(offset_stats)
-        .map(Running::finish)
-        .collect();
-    Ok(SeedRun {
-        statistics,
-        history,
-    })
+    let shared = Shared::new(model)?;
+    let done = AtomicUsize::new(0);
+    let mut outcome = run_group(&shared, schedule, &[*harmonics], &[record], cancel, &done);
+    outcome.pop().unwrap_or(Err(Error::Cancelled))
 }
 
-/// Runs every seed on `threads` threads (at least one); `done` counts finished
-/// seeds as they end, and setting `cancel` stops the campaign early (the seeds
-/// not finished then come back as [`Error::Cancelled`]).
+/// Runs every seed in lock-step groups of [`GROUP`] (the seeds in order, the
+/// last group padded) on `threads` threads (at least one); `done` counts
+/// seeds as they end, and setting `cancel` stops the campaign early (the
+/// seeds not finished then come back as [`Error::Cancelled`]).
 pub fn run_seeds(
     model: &Model<'_>,
     schedule: &Schedule<'_>,
@@ -349,37 +444,53 @@ pub fn run_seeds(
     cancel: &AtomicBool,
     done: &AtomicUsize,
 ) -> Vec<SeedOutcome> {
+    let shared = match Shared::new(model) {
+        Ok(shared) => shared,
+        Err(err) => {
+            done.fetch_add(seeds.len(), Ordering::Relaxed);
+            return seeds
+                .iter()
+                .map(|seed| check(model, schedule, seed).and(Err(err.clone())))
+                .collect();
+        }
+    };
+    let record: Vec<bool> = (0..seeds.len())
+        .map(|k| record.get(k).copied().unwrap_or(false))
+        .collect();
+    let groups: Vec<(&[Harmonics], &[bool])> =
+        seeds.chunks(GROUP).zip(record.chunks(GROUP)).collect();
     let next = AtomicUsize::new(0);
-    let results: Vec<Mutex<Option<SeedOutcome>>> = seeds.iter().map(|_| Mutex::new(None)).collect();
+    let results: Vec<Mutex<Option<Vec<SeedOutcome>>>> =
+        groups.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
-        for _ in 0..threads.max(1).min(seeds.len().max(1)) {
+        for _ in 0..threads.max(1).min(groups.len().max(1)) {
             scope.spawn(|| {
                 loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    if k >= seeds.len() {
+                    let g = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&(seeds, record)) = groups.get(g) else {
                         break;
-                    }
-                    let keep = record.get(k).copied().unwrap_or(false);
-                    let outcome = if cancel.load(Ordering::Relaxed) {
-                        Err(Error::Cancelled)
-                    } else {
-                        run_seed(model, schedule, &seeds[k], keep, cancel)
                     };
-                    if let Ok(mut slot) = results[k].lock() {
-                        *slot = Some(outcome);
+                    let outcomes = if cancel.load(Ordering::Relaxed) {
+                        done.fetch_add(seeds.len(), Ordering::Relaxed);
+                        vec![Err(Error::Cancelled); seeds.len()]
+                    } else {
+                        run_group(&shared, schedule, seeds, record, cancel, done)
+                    };
+                    if let Ok(mut slot) = results[g].lock() {
+                        *slot = Some(outcomes);
                     }
-                    done.fetch_add(1, Ordering::Relaxed);
                 }
             });
         }
     });
     results
         .into_iter()
-        .map(|slot| {
+        .zip(&groups)
+        .flat_map(|(slot, (seeds, _))| {
             slot.into_inner()
                 .ok()
                 .flatten()
-                .unwrap_or(Err(Error::Cancelled))
+                .unwrap_or_else(|| vec![Err(Error::Cancelled); seeds.len()])
         })
         .collect()
 }
@@ -395,17 +506,24 @@ mod tests {
         let signal = [
             5.0, -1.0, 0.5, 3.0, 1.0, -2.0, 1.0, 2.0, 4.0, -1.0, 0.0, 9.0,
         ];
-        let mut running = Running::new(1, 2);
-        for value in signal {
-            running.add(&[value]);
+        // Lane 0 the signal, lane 1 its negative, the other lanes inactive.
+        let active = std::array::from_fn(|s| s < 2);
+        for (keep, want) in [(2, vec![4.0, 3.0]), (1, vec![4.0])] {
+            let mut running = Running::new(1, keep);
+            for value in signal {
+                let mut lanes = Lanes::splat(f64::NAN);
+                (lanes.0[0], lanes.0[1]) = (value, -value);
+                running.add(&[lanes], &active);
+            }
+            let stats = running.finish(0);
+            assert_eq!(stats.cycles, vec![2]);
+            assert_eq!(stats.peaks, vec![want]);
+            // -signal: up-crossings at samples 1, 5, 9, peaks 2.0 (samples 1..5) and 1.0 (5..9).
+            assert_eq!(
+                running.finish(1).peaks,
+                vec![vec![2.0, 1.0][..keep].to_vec()]
+            );
+            assert_eq!(running.finish(2).cycles, vec![0]);
         }
-        let stats = running.finish();
-        assert_eq!(stats.cycles, vec![2]);
-        assert_eq!(stats.peaks, vec![vec![4.0, 3.0]]);
-        let mut one = Running::new(1, 1);
-        for value in signal {
-            one.add(&[value]);
-        }
-        assert_eq!(one.finish().peaks, vec![vec![4.0]]);
     }
 }

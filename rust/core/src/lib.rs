@@ -22,6 +22,7 @@ pub mod array;
 mod blocked;
 pub mod campaign;
 pub mod error;
+mod lockstep;
 mod matvec;
 pub mod memory;
 pub mod model;

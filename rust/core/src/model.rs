@@ -6,6 +6,7 @@ use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::memory::StateSpaceView;
 use crate::scheme::Scheme;
+use crate::simd::Lanes;
 use crate::sparse::SparseLanes;
 use crate::stepper::System;
 
@@ -173,6 +174,23 @@ impl<'a> Model<'a> {
         for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
             if let Some(m) = matrix {
                 m.add_product(state, y);
+            }
+        }
+    }
+
+    /// [`Model::output`] of several states at once, a state a lane, each lane
+    /// bitwise [`Model::output`] of its own. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn output_across<const W: usize>(
+        &self,
+        x: &[Lanes<W>],
+        v: &[Lanes<W>],
+        y: &mut [Lanes<W>],
+    ) {
+        y.fill(Lanes::ZERO);
+        for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
+            if let Some(m) = matrix {
+                m.add_product_across(state, y);
             }
         }
     }

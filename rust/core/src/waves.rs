@@ -1,44 +1,57 @@
-//! A seed's wave force `sum_j Re{c_j exp(i w_j t)}` (see [`crate::campaign`]),
-//! evaluated [`AHEAD`] steps at a time: it does not depend on the motion, so
-//! the amplitudes (`2 n_c n` numbers, 24 kB for 50 components on 30 DOF) are
-//! read once for [`AHEAD`] steps, and the sums for [`AHEAD`] steps and up to
-//! 32 DOF stay in registers. Each DOF's sum runs over the components in order,
-//! `f += re_j cos_j - im_j sin_j` from zero, the same in every vector extension.
+//! The wave force `sum_j Re{c_j exp(i w_j t)}` (see [`crate::campaign`]) of a
+//! lock-step group of `W` seeds, lanes across the seeds: lane `l` of DOF `i`
+//! is seed `l`'s force on that DOF (N), from its own frequencies and
+//! amplitudes. It does not depend on the motion, so it is evaluated [`AHEAD`]
+//! steps at a time: the amplitudes (`2 n_c n` numbers a seed, 24 kB for 50
+//! components on 30 DOF) are read once for [`AHEAD`] steps, and the sums of
+//! [`AHEAD`] steps and [`CHUNK`] DOF stay in registers. Each DOF's sum runs
+//! over the components in order, `f += re_j cos_j - im_j sin_j` from zero, the
+//! same in every lane and every vector extension.
 
 use crate::campaign::Harmonics;
-use crate::simd::{LANES, Lanes};
+use crate::simd::Lanes;
 
 /// Steps evaluated together.
 const AHEAD: usize = 4;
 
-/// Lane arrays of DOF summed together in registers.
+/// DOF summed together in registers.
 const CHUNK: usize = 4;
 
-/// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, advanced step by step by a
-/// rotation through `w_j dt` and computed afresh every [`Phasors::EXACT_EVERY`]
-/// steps, so the rotations' round-off (about 1e-16 each) stays below ~1e-13.
-/// Costs 4 multiply-adds per component per step instead of a `sin_cos`.
-struct Phasors {
-    omega: Vec<f64>,
+/// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, lane by lane, advanced step
+/// by step by a rotation through `w_j dt` and computed afresh every
+/// [`Phasors::EXACT_EVERY`] steps, so the rotations' round-off (about 1e-16
+/// each) stays below ~1e-13. Costs 4 multiply-adds per component per step
+/// instead of a `sin_cos`.
+struct Phasors<const W: usize> {
+    omega: Vec<Lanes<W>>,
     dt: f64,
     step: usize,
-    cos: Vec<f64>,
-    sin: Vec<f64>,
-    turn_cos: Vec<f64>,
-    turn_sin: Vec<f64>,
+    cos: Vec<Lanes<W>>,
+    sin: Vec<Lanes<W>>,
+    turn_cos: Vec<Lanes<W>>,
+    turn_sin: Vec<Lanes<W>>,
 }
 
-impl Phasors {
+/// `(sin, cos)` of `w * t` lane by lane.
+fn sin_cos<const W: usize>(w: Lanes<W>, t: f64) -> (Lanes<W>, Lanes<W>) {
+    let (mut sin, mut cos) = (Lanes::ZERO, Lanes::ZERO);
+    for l in 0..W {
+        (sin.0[l], cos.0[l]) = (w.0[l] * t).sin_cos();
+    }
+    (sin, cos)
+}
+
+impl<const W: usize> Phasors<W> {
     const EXACT_EVERY: usize = 256;
 
-    fn new(omega: &[f64], dt: f64) -> Self {
-        let (turn_sin, turn_cos) = omega.iter().map(|w| (w * dt).sin_cos()).unzip();
+    fn new(omega: Vec<Lanes<W>>, dt: f64) -> Self {
+        let (turn_sin, turn_cos) = omega.iter().map(|&w| sin_cos(w, dt)).unzip();
         Self {
-            omega: omega.to_vec(),
             dt,
             step: 0,
-            cos: vec![1.0; omega.len()],
-            sin: vec![0.0; omega.len()],
+            cos: vec![Lanes::splat(1.0); omega.len()],
+            sin: vec![Lanes::ZERO; omega.len()],
+            omega,
             turn_cos,
             turn_sin,
         }
@@ -46,6 +59,7 @@ impl Phasors {
 
     /// Moves to `step`: by one rotation from the step before, afresh otherwise
     /// (and every [`Phasors::EXACT_EVERY`] steps).
+    #[inline(always)]
     fn advance_to(&mut self, step: usize) {
         if step == self.step {
             return;
@@ -54,71 +68,77 @@ impl Phasors {
         self.step = step;
         if !consecutive || step.is_multiple_of(Self::EXACT_EVERY) {
             let t = step as f64 * self.dt;
-            for ((c, s), w) in self.cos.iter_mut().zip(&mut self.sin).zip(&self.omega) {
-                (*s, *c) = (w * t).sin_cos();
+            for ((c, s), &w) in self.cos.iter_mut().zip(&mut self.sin).zip(&self.omega) {
+                (*s, *c) = sin_cos(w, t);
             }
         } else {
             let turns = self.turn_cos.iter().zip(&self.turn_sin);
-            for ((c, s), (tc, ts)) in self.cos.iter_mut().zip(&mut self.sin).zip(turns) {
+            for ((c, s), (&tc, &ts)) in self.cos.iter_mut().zip(&mut self.sin).zip(turns) {
                 (*c, *s) = (*c * tc - *s * ts, *s * tc + *c * ts);
             }
         }
     }
 }
 
-/// The force of a seed's harmonics at the steps `first..first + AHEAD`.
-pub(crate) struct WaveForce {
+/// The force of a group's harmonics at the steps `first..first + AHEAD`.
+pub(crate) struct SeedWaves<const W: usize> {
     n: usize,
-    /// Lane arrays of DOF: `n` rounded up to a multiple of [`LANES`].
-    blocks: usize,
-    /// Chunk by chunk of [`CHUNK`] (the last maybe fewer) lane arrays of DOF,
-    /// component by component, the real then the imaginary parts: the chunk
-    /// from lane array `first` is `amplitudes[2 n_c first..2 n_c (first + width)]`.
-    amplitudes: Vec<Lanes>,
-    phasors: Phasors,
+    /// Chunk by chunk of [`CHUNK`] DOF (the last maybe fewer), component by
+    /// component, the real then the imaginary parts of the chunk's DOF: the
+    /// chunk from DOF `first` is `amplitudes[2 n_c first..2 n_c (first + width)]`.
+    amplitudes: Vec<Lanes<W>>,
+    phasors: Phasors<W>,
     /// Per component, `cos(w_j t)` and `sin(w_j t)` at the block's steps.
-    cos: Vec<[f64; AHEAD]>,
-    sin: Vec<[f64; AHEAD]>,
-    /// The block's forces, `blocks * LANES` a step.
-    forces: Vec<f64>,
+    cos: Vec<[Lanes<W>; AHEAD]>,
+    sin: Vec<[Lanes<W>; AHEAD]>,
+    /// The block's forces, `n` a step.
+    forces: Vec<Lanes<W>>,
     first: Option<usize>,
 }
 
-impl WaveForce {
-    /// For a system of `n` DOF stepped at `dt` (s).
-    pub(crate) fn new(harmonics: &Harmonics<'_>, n: usize, dt: f64) -> Self {
-        let n_c = harmonics.omega.len();
-        let blocks = n.div_ceil(LANES);
-        let mut amplitudes = vec![Lanes::ZERO; 2 * blocks * n_c];
-        for first in (0..blocks).step_by(CHUNK) {
-            let width = CHUNK.min(blocks - first);
-            for j in 0..n_c {
-                for (part, values) in [harmonics.real, harmonics.imag].iter().enumerate() {
-                    for i in first * LANES..n.min((first + width) * LANES) {
-                        let at = 2 * n_c * first + (2 * j + part) * width + i / LANES - first;
-                        amplitudes[at].0[i % LANES] = values[j * n + i];
+impl<const W: usize> SeedWaves<W> {
+    /// For `seeds` (at most `W`, one a lane) on a system of `n` DOF stepped at
+    /// `dt` (s). Lanes past the seeds, and the components past a seed's own
+    /// (up to the most any seed has), have zero frequency and amplitude: they
+    /// add `+-0` to sums that are never `-0`, which changes none of them.
+    pub(crate) fn new(seeds: &[Harmonics<'_>], n: usize, dt: f64) -> Self {
+        assert!(seeds.len() <= W, "at most one seed a lane");
+        let n_c = seeds.iter().map(|h| h.omega.len()).max().unwrap_or(0);
+        let mut omega = vec![Lanes::ZERO; n_c];
+        let mut amplitudes = vec![Lanes::ZERO; 2 * n_c * n];
+        for (l, seed) in seeds.iter().enumerate() {
+            for (j, &w) in seed.omega.iter().enumerate() {
+                omega[j].0[l] = w;
+                for first in (0..n).step_by(CHUNK) {
+                    let width = CHUNK.min(n - first);
+                    for (part, values) in [seed.real, seed.imag].iter().enumerate() {
+                        for i in first..first + width {
+                            let at = 2 * n_c * first + (2 * j + part) * width + i - first;
+                            amplitudes[at].0[l] = values[j * n + i];
+                        }
                     }
                 }
             }
         }
         Self {
             n,
-            blocks,
             amplitudes,
-            phasors: Phasors::new(harmonics.omega, dt),
-            cos: vec![[0.0; AHEAD]; n_c],
-            sin: vec![[0.0; AHEAD]; n_c],
-            forces: vec![0.0; AHEAD * blocks * LANES],
+            phasors: Phasors::new(omega, dt),
+            cos: vec![[Lanes::ZERO; AHEAD]; n_c],
+            sin: vec![[Lanes::ZERO; AHEAD]; n_c],
+            forces: vec![Lanes::ZERO; AHEAD * n],
             first: None,
         }
     }
 
-    /// The force (N per DOF) at `step`; the steps after it come cheaper in order.
-    /// A step reached in order (by rotation) and the same step reached by a jump
-    /// (computed afresh) can differ in the last bits (1e-13 at most): results are
-    /// bitwise reproducible for the same sequence of calls, which a seed's run
-    /// always makes.
-    pub(crate) fn at(&mut self, step: usize) -> &[f64] {
+    /// The force (N per DOF, a seed a lane) at `step`; the steps after it come
+    /// cheaper in order. A step reached in order (by rotation) and the same
+    /// step reached by a jump (computed afresh) can differ in the last bits
+    /// (1e-13 at most): results are bitwise reproducible for the same sequence
+    /// of calls, which a group's run always makes. Call it inside
+    /// [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn at(&mut self, step: usize) -> &[Lanes<W>] {
         let k = match self.first {
             Some(first) if (first..first + AHEAD).contains(&step) => step - first,
             _ => {
@@ -126,36 +146,31 @@ impl WaveForce {
                 0
             }
         };
-        let width = self.blocks * LANES;
-        &self.forces[k * width..k * width + self.n]
+        &self.forces[k * self.n..(k + 1) * self.n]
     }
 
     /// The block of steps from `first`.
+    #[inline(always)]
     fn evaluate(&mut self, first: usize) {
         self.first = Some(first);
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                for k in 0..AHEAD {
-                    self.phasors.advance_to(first + k);
-                    let now = self.phasors.cos.iter().zip(&self.phasors.sin);
-                    for ((c, s), (&cos, &sin)) in self.cos.iter_mut().zip(&mut self.sin).zip(now) {
-                        (c[k], s[k]) = (cos, sin);
-                    }
-                }
-                for start in (0..self.blocks).step_by(CHUNK) {
-                    match self.blocks - start {
-                        1 => self.chunk::<1>(start),
-                        2 => self.chunk::<2>(start),
-                        3 => self.chunk::<3>(start),
-                        _ => self.chunk::<CHUNK>(start),
-                    }
-                }
-            },
-        );
+        for k in 0..AHEAD {
+            self.phasors.advance_to(first + k);
+            let now = self.phasors.cos.iter().zip(&self.phasors.sin);
+            for ((c, s), (&cos, &sin)) in self.cos.iter_mut().zip(&mut self.sin).zip(now) {
+                (c[k], s[k]) = (cos, sin);
+            }
+        }
+        for start in (0..self.n).step_by(CHUNK) {
+            match self.n - start {
+                1 => self.chunk::<1>(start),
+                2 => self.chunk::<2>(start),
+                3 => self.chunk::<3>(start),
+                _ => self.chunk::<CHUNK>(start),
+            }
+        }
     }
 
-    /// DOF `first * LANES..(first + B) * LANES` of the block's forces.
+    /// DOF `first..first + B` of the block's forces.
     #[inline(always)]
     fn chunk<const B: usize>(&mut self, first: usize) {
         let n_c = self.cos.len();
@@ -165,18 +180,13 @@ impl WaveForce {
         for ((parts, cos), sin) in parts.chunks_exact(2).zip(&self.cos).zip(&self.sin) {
             let (re, im) = (&parts[0], &parts[1]);
             for k in 0..AHEAD {
-                let (cos, sin) = (Lanes::splat(cos[k]), Lanes::splat(sin[k]));
                 for b in 0..B {
-                    sums[k][b] = sums[k][b] + (re[b] * cos - im[b] * sin);
+                    sums[k][b] = sums[k][b] + (re[b] * cos[k] - im[b] * sin[k]);
                 }
             }
         }
-        let width = self.blocks * LANES;
         for (k, sum) in sums.iter().enumerate() {
-            let row = &mut self.forces[k * width + first * LANES..][..B * LANES];
-            for (out, s) in row.chunks_exact_mut(LANES).zip(sum) {
-                out.copy_from_slice(&s.0);
-            }
+            self.forces[k * self.n + first..][..B].copy_from_slice(sum);
         }
     }
 }
@@ -192,13 +202,14 @@ mod tests {
         // a few ulp each (without re-anchoring the error would grow ~400-fold).
         let omega = [0.5, 1.25, 3.0, 4.75];
         let dt = 0.0625;
-        let mut phasors = Phasors::new(&omega, dt);
+        let mut phasors = Phasors::<1>::new(omega.map(Lanes::splat).to_vec(), dt);
         let mut worst: f64 = 0.0;
         for step in 0..100_000 {
             phasors.advance_to(step);
             for (j, w) in omega.iter().enumerate() {
                 let (s, c) = (w * step as f64 * dt).sin_cos();
-                worst = worst.max((phasors.cos[j] - c).abs().max((phasors.sin[j] - s).abs()));
+                let (pc, ps) = (phasors.cos[j].0[0], phasors.sin[j].0[0]);
+                worst = worst.max((pc - c).abs().max((ps - s).abs()));
             }
         }
         let bound = 256.0 * 4.0 * f64::EPSILON;
@@ -206,77 +217,58 @@ mod tests {
         // A step that is not the next one is computed afresh.
         phasors.advance_to(12_345);
         let (s, c) = (omega[1] * 12_345.0 * dt).sin_cos();
-        assert_eq!((phasors.sin[1], phasors.cos[1]), (s, c));
+        assert_eq!((phasors.sin[1].0[0], phasors.cos[1].0[0]), (s, c));
+    }
+
+    /// `n_c` components on `n` DOF, from `seed`.
+    fn harmonics(n: usize, n_c: usize, seed: usize) -> [Vec<f64>; 3] {
+        let omega = (0..n_c).map(|j| 0.3 + 0.17 * (j + seed) as f64).collect();
+        let real = (0..n_c * n)
+            .map(|k| ((k + 7 * seed) as f64 * 0.37).sin() * 1e6)
+            .collect();
+        let imag = (0..n_c * n)
+            .map(|k| ((k + 3 * seed) as f64 * 0.91).cos() * 1e6)
+            .collect();
+        [omega, real, imag]
     }
 
     #[test]
-    fn blocks_of_steps_give_the_sums_in_order() {
-        // 37 DOF (five lane arrays: a chunk of four and one), 9 components;
-        // every step of a run and a jump back, bitwise against the plain sum.
-        let (n, n_c, dt) = (37, 9, 0.05);
-        let omega: Vec<f64> = (0..n_c).map(|j| 0.3 + 0.17 * j as f64).collect();
-        let real: Vec<f64> = (0..n_c * n)
-            .map(|k| (k as f64 * 0.37).sin() * 1e6)
-            .collect();
-        let imag: Vec<f64> = (0..n_c * n)
-            .map(|k| (k as f64 * 0.91).cos() * 1e6)
-            .collect();
-        let harmonics = Harmonics {
-            omega: &omega,
-            real: &real,
-            imag: &imag,
-        };
-        let mut waves = WaveForce::new(&harmonics, n, dt);
-        let mut phasors = Phasors::new(&omega, dt);
-        for step in (0..300).chain([7, 8, 1000, 1001]) {
-            phasors.advance_to(step);
-            let got = waves.at(step);
-            for i in 0..n {
-                let mut want = 0.0;
-                for j in 0..n_c {
-                    want += real[j * n + i] * phasors.cos[j] - imag[j * n + i] * phasors.sin[j];
-                }
-                assert_eq!(got[i], want, "step {step}, DOF {i}");
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod shape_tests {
-    use super::*;
-
-    #[test]
-    fn every_width_and_component_count_matches_the_plain_sum() {
-        for n in [1usize, 7, 8, 9, 16, 24, 31, 32, 33, 40, 64, 65, 70] {
-            for n_c in [0usize, 1, 2, 5] {
-                let dt = 0.07;
-                let omega: Vec<f64> = (0..n_c).map(|j| 0.3 + 0.17 * j as f64).collect();
-                let real: Vec<f64> = (0..n_c * n).map(|k| (k as f64 * 0.37).sin()).collect();
-                let imag: Vec<f64> = (0..n_c * n).map(|k| (k as f64 * 0.91).cos()).collect();
-                let h = Harmonics {
-                    omega: &omega,
-                    real: &real,
-                    imag: &imag,
-                };
-                let mut waves = WaveForce::new(&h, n, dt);
-                let mut phasors = Phasors::new(&omega, dt);
-                for step in (0..531).chain([3, 2, 1, 0, 900, 899, 901, 902, 903, 904]) {
+    fn every_lane_is_its_seeds_sum_in_order() {
+        // Every width of the DOF chunks, seeds of different component counts
+        // (padded lanes), empty lanes; every step of a run and jumps, lane by
+        // lane bitwise against the plain sum with one seed's phasors.
+        for n in [1usize, 3, 4, 5, 7, 8, 30, 37] {
+            let parts: Vec<_> = [5, 0, 9, 1]
+                .iter()
+                .enumerate()
+                .map(|(s, &n_c)| harmonics(n, n_c, s))
+                .collect();
+            let seeds: Vec<Harmonics> = parts
+                .iter()
+                .map(|[omega, real, imag]| Harmonics { omega, real, imag })
+                .collect();
+            let dt = 0.05;
+            let mut waves = SeedWaves::<6>::new(&seeds, n, dt);
+            let mut phasors: Vec<_> = seeds
+                .iter()
+                .map(|h| Phasors::<1>::new(h.omega.iter().map(|&w| Lanes::splat(w)).collect(), dt))
+                .collect();
+            for step in (0..600).chain([7, 8, 1000, 1001, 1002, 1003, 1004]) {
+                let got = crate::simd::widest(|| waves.at(step).to_vec());
+                assert_eq!(got.len(), n);
+                for (l, (seed, phasors)) in seeds.iter().zip(&mut phasors).enumerate() {
                     phasors.advance_to(step);
-                    let got = waves.at(step).to_vec();
-                    assert_eq!(got.len(), n);
-                    for i in 0..n {
+                    for (i, got) in got.iter().enumerate() {
                         let mut want = 0.0;
-                        for j in 0..n_c {
-                            want +=
-                                real[j * n + i] * phasors.cos[j] - imag[j * n + i] * phasors.sin[j];
+                        for j in 0..seed.omega.len() {
+                            want += seed.real[j * n + i] * phasors.cos[j].0[0]
+                                - seed.imag[j * n + i] * phasors.sin[j].0[0];
                         }
-                        if step < 531 {
-                            assert_eq!(got[i], want, "n {n} n_c {n_c} step {step} dof {i}");
-                        } else {
-                            assert!((got[i] - want).abs() < 1e-12, "n {n} step {step}");
-                        }
+                        assert_eq!(got.0[l], want, "n {n} step {step} DOF {i} seed {l}");
                     }
+                }
+                for got in &got {
+                    assert_eq!(got.0[4..], [0.0; 2], "empty lanes");
                 }
             }
         }

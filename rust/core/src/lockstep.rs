@@ -1,0 +1,376 @@
+//! Lock-step seed groups: [`GROUP`] seeds of one model stepped together on one
+//! thread, SIMD lanes across the seeds ([`Lanes`]), every state a seed a lane.
+//!
+//! A step is the one of [`crate::stepper`] for all the seeds at once: the
+//! memory's history ([`Radiation`]: the state-space modes or the convolution,
+//! their coefficients read once for the group), the `n x 4n` gain times the
+//! `4n x GROUP` states, the Newmark update. Each shared coefficient is read
+//! once a step for the whole group, and each lane does its seed's arithmetic
+//! alone, in the order of the one-seed kernels, with no sum across lanes: a
+//! seed's result is bitwise the same whatever the other seeds of its group,
+//! its lane, the batch or the threads (the group is always [`GROUP`] wide,
+//! padded with inert seeds). A seed whose state turns non-finite keeps being
+//! stepped with the others (its NaNs stay in its lane) and is reported by
+//! [`Group::step`].
+
+use crate::error::Result;
+use crate::memory::{Evaluation, MemoryConvolution};
+use crate::model::Model;
+use crate::scheme::Scheme;
+use crate::simd::{LANES, Lanes};
+use crate::state_space::SeedStateSpace;
+use crate::stepper::Iteration;
+
+/// Seeds stepped together: one AVX-512 vector of `f64` a state.
+pub(crate) const GROUP: usize = LANES;
+
+/// A group's states, a seed a lane.
+pub(crate) type SeedLanes = Lanes<GROUP>;
+
+/// The memory of a group's seeds.
+#[derive(Debug, Clone)]
+enum Radiation {
+    /// The convolution of every seed, seed by seed (`[s n + i]`), with the
+    /// group's velocities and histories gathered that way.
+    Convolution {
+        memory: MemoryConvolution,
+        velocity: Vec<f64>,
+        history: Vec<f64>,
+    },
+    StateSpace(SeedStateSpace<GROUP>),
+}
+
+impl Radiation {
+    /// `out` = the history part of the memory force at the next step.
+    #[inline(always)]
+    fn history(&mut self, out: &mut [SeedLanes]) {
+        match self {
+            Radiation::Convolution {
+                memory, history, ..
+            } => {
+                memory.history(history);
+                let n = out.len();
+                for (i, out) in out.iter_mut().enumerate() {
+                    *out = Lanes(std::array::from_fn(|s| history[s * n + i]));
+                }
+            }
+            Radiation::StateSpace(memory) => memory.history(out),
+        }
+    }
+
+    /// Records the velocities of the step just taken.
+    #[inline(always)]
+    fn push(&mut self, v: &[SeedLanes]) {
+        match self {
+            Radiation::Convolution {
+                memory, velocity, ..
+            } => {
+                let n = v.len();
+                for (i, v) in v.iter().enumerate() {
+                    for (s, &value) in v.0.iter().enumerate() {
+                        velocity[s * n + i] = value;
+                    }
+                }
+                memory.push(velocity);
+            }
+            Radiation::StateSpace(memory) => memory.push(v),
+        }
+    }
+}
+
+/// What every group of a campaign shares: the model, its factorised iteration,
+/// and its memory at rest (each group starts from a copy).
+pub(crate) struct Shared<'m> {
+    pub(crate) model: &'m Model<'m>,
+    iteration: Iteration,
+    memory: Option<Radiation>,
+}
+
+impl<'m> Shared<'m> {
+    pub(crate) fn new(model: &'m Model<'m>) -> Result<Self> {
+        let system = model.system();
+        let (n, dt) = (system.n, system.dt);
+        let iteration = Iteration::new(&system, model.scheme)?;
+        let memory =
+            system.kernel.map(
+                |(kernel, n_lags)| match (system.state_space, system.memory_block) {
+                    (Some(fit), _) => Radiation::StateSpace(SeedStateSpace::new(&fit, n)),
+                    (None, block) => {
+                        let evaluation = match block {
+                            0 => Evaluation::automatic(n_lags),
+                            b => Evaluation::Blocked(b),
+                        };
+                        Radiation::Convolution {
+                            memory: MemoryConvolution::for_seeds(
+                                kernel, n_lags, n, dt, GROUP, evaluation,
+                            ),
+                            velocity: vec![0.0; GROUP * n],
+                            history: vec![0.0; GROUP * n],
+                        }
+                    }
+                },
+            );
+        Ok(Self {
+            model,
+            iteration,
+            memory,
+        })
+    }
+}
+
+/// The evolving states of a group's seeds.
+pub(crate) struct Group<'s> {
+    shared: &'s Iteration,
+    n: usize,
+    dt: f64,
+    scheme: Scheme,
+    /// `[forces; x; v; a]` as in [`crate::stepper::Stepper`].
+    work: Vec<SeedLanes>,
+    memory: Option<Radiation>,
+    /// Memory force `R_n` and external force `F_n` at the current step.
+    memory_force: Vec<SeedLanes>,
+    force: Vec<SeedLanes>,
+    history: Vec<SeedLanes>,
+    acceleration: Vec<SeedLanes>,
+}
+
+impl<'s> Group<'s> {
+    /// Starts every seed at rest under the force `f0` at t = 0 (N, a seed a
+    /// lane); returns the group and which lanes are finite.
+    pub(crate) fn new(shared: &'s Shared<'_>, f0: &[SeedLanes]) -> (Self, [bool; GROUP]) {
+        let n = shared.model.n;
+        let zeros = vec![0.0; n];
+        let mut acceleration = vec![Lanes::ZERO; n];
+        for s in 0..GROUP {
+            let f: Vec<f64> = f0.iter().map(|f| f.0[s]).collect();
+            let a0 = shared.iteration.initial_acceleration(&zeros, &zeros, &f);
+            for (a, value) in acceleration.iter_mut().zip(a0) {
+                a.0[s] = value;
+            }
+        }
+        let mut work = vec![Lanes::ZERO; 3 * n];
+        work.extend_from_slice(&acceleration);
+        let group = Self {
+            shared: &shared.iteration,
+            n,
+            dt: shared.model.dt,
+            scheme: shared.model.scheme,
+            work,
+            memory: shared.memory.clone(),
+            memory_force: vec![Lanes::ZERO; n],
+            force: f0.to_vec(),
+            history: vec![Lanes::ZERO; n],
+            acceleration,
+        };
+        let finite = group.finite();
+        (group, finite)
+    }
+
+    /// Displacement at the current step (m, rad), a seed a lane.
+    pub(crate) fn displacement(&self) -> &[SeedLanes] {
+        &self.work[self.n..2 * self.n]
+    }
+
+    /// Velocity at the current step (m/s, rad/s), a seed a lane.
+    pub(crate) fn velocity(&self) -> &[SeedLanes] {
+        &self.work[2 * self.n..3 * self.n]
+    }
+
+    /// Whether each lane's displacement, velocity and acceleration are finite.
+    #[inline(always)]
+    fn finite(&self) -> [bool; GROUP] {
+        std::array::from_fn(|s| self.work[self.n..].iter().all(|w| w.0[s].is_finite()))
+    }
+
+    /// Advances every seed one step to `t + dt` under the external force
+    /// `f_next` at `t + dt` (N, a seed a lane), lane by lane bitwise
+    /// [`crate::stepper::Stepper::step`]; returns which lanes are finite. Call
+    /// it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
+        let n = self.n;
+        let Scheme {
+            alpha_f,
+            beta,
+            gamma,
+            ..
+        } = self.scheme;
+        let splat = Lanes::splat;
+        let (keep, alpha_f) = (splat(1.0 - alpha_f), splat(alpha_f));
+        match &mut self.memory {
+            Some(memory) => memory.history(&mut self.history),
+            None => self.history.fill(Lanes::ZERO),
+        }
+        let (f_next, history) = (&f_next[..n], &self.history[..n]);
+        let (force, memory_force) = (&self.force[..n], &self.memory_force[..n]);
+        for (i, f) in self.work[..n].iter_mut().enumerate() {
+            *f = keep * (f_next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
+        }
+        self.shared
+            .gain
+            .apply_across(&self.work, &mut self.acceleration);
+        let dt = self.dt;
+        let (dt, dt2, gamma_old) = (splat(dt), splat(dt * dt), splat(1.0 - gamma));
+        let (beta_old, beta, gamma) = (splat(0.5 - beta), splat(beta), splat(gamma));
+        let (x, rest) = self.work[n..].split_at_mut(n);
+        let (v, a) = rest.split_at_mut(n);
+        for (i, &a_new) in self.acceleration[..n].iter().enumerate() {
+            x[i] = x[i] + (dt * v[i] + dt2 * (beta_old * a[i] + beta * a_new));
+            v[i] = v[i] + dt * (gamma_old * a[i] + gamma * a_new);
+            a[i] = a_new;
+        }
+        let finite = self.finite();
+        if let Some(k0_half) = &self.shared.k0_half {
+            // R_{n+1} = dt K_0 v_{n+1} / 2 + history
+            k0_half.apply_across(&self.work[2 * n..3 * n], &mut self.memory_force);
+            for (r, &h) in self.memory_force.iter_mut().zip(&self.history) {
+                *r = *r + h;
+            }
+        }
+        if let Some(memory) = &mut self.memory {
+            memory.push(&self.work[2 * n..3 * n]);
+        }
+        self.force.copy_from_slice(f_next);
+        finite
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::array::ArrayView;
+    use crate::model::ModelInputs;
+    use crate::stepper::Stepper;
+
+    /// A 4-DOF chain: two 2-DOF modules, a spring between them.
+    const N: usize = 4;
+    const MASS: [f64; 16] = [
+        2.0, 0.1, 0.0, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.1, 0.0, 0.0, 0.1, 1.0,
+    ];
+    const STIFFNESS: [f64; 16] = [
+        300.0, -100.0, 0.0, 0.0, -100.0, 250.0, -150.0, 0.0, 0.0, -150.0, 450.0, -100.0, 0.0, 0.0,
+        -100.0, 100.0,
+    ];
+    const SQUARE: [usize; 2] = [N, N];
+
+    /// Identical modules' kernels (two families' members) of `lags` samples at `dt`.
+    fn kernel(lags: usize, dt: f64) -> Vec<f64> {
+        let mut k = vec![0.0; lags * N * N];
+        for lag in 0..lags {
+            let t = lag as f64 * dt;
+            for module in 0..2 {
+                for (a, b) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                    let (i, j) = (2 * module + a, 2 * module + b);
+                    let scale = if a == b { 4.0 } else { 0.5 };
+                    k[lag * N * N + i * N + j] = scale * (-0.3 * t).exp() * (1.1 * t).cos();
+                }
+            }
+        }
+        k
+    }
+
+    /// A fit with damped rotations, a general two-state mode and a dense
+    /// three-state block: `(a, b, c, q)`.
+    fn fit() -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
+        let q = 9;
+        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
+        let set = |m: &mut Vec<f64>, cols: usize, i: usize, j: usize, v: f64| m[i * cols + j] = v;
+        // Rotations on channels (0 -> 0), (1 -> 1), (0 -> 0) again: states 0..6.
+        for (r, (input, output)) in [(0, 0), (1, 1), (0, 0)].into_iter().enumerate() {
+            let (rho, theta) = (0.97 - 0.01 * r as f64, 0.2 + 0.1 * r as f64);
+            let s = 2 * r;
+            set(&mut a, q, s, s, rho * theta.cos());
+            set(&mut a, q, s, s + 1, -rho * theta.sin());
+            set(&mut a, q, s + 1, s, rho * theta.sin());
+            set(&mut a, q, s + 1, s + 1, rho * theta.cos());
+            set(&mut b, N, s, input, 0.3);
+            set(&mut c, q, output, s, 1.0 + r as f64);
+            set(&mut c, q, output, s + 1, -0.5);
+        }
+        // A three-state block reading DOF 2 and 3, feeding DOF 2 and 3.
+        for (i, j, v) in [
+            (6, 6, 0.9),
+            (6, 7, 0.1),
+            (7, 7, 0.8),
+            (8, 6, 0.05),
+            (8, 8, 0.7),
+        ] {
+            set(&mut a, q, i, j, v);
+        }
+        for (i, j, v) in [(6, 2, 0.2), (7, 3, 0.1), (8, 2, -0.1)] {
+            set(&mut b, N, i, j, v);
+        }
+        for (i, j, v) in [(2, 6, 1.0), (3, 7, 2.0), (3, 8, -1.0)] {
+            set(&mut c, q, i, j, v);
+        }
+        (a, b, c, q)
+    }
+
+    #[test]
+    fn every_lane_is_bitwise_a_stepper_of_its_own() {
+        // Newmark and generalized-alpha (R_{n+1} from dt K_0 / 2), the
+        // state-space memory, the convolution by FFT far lags and blocked.
+        let (dt, lags) = (0.05, 300);
+        let k = kernel(lags, dt);
+        let (a, b, c, q) = fit();
+        let (kernel_shape, qa, qb, qc) = ([lags, N, N], [q, q], [q, N], [N, q]);
+        let state_space = [
+            ArrayView::new(&a, &qa),
+            ArrayView::new(&b, &qb),
+            ArrayView::new(&c, &qc),
+        ];
+        for (scheme, memory_block, fitted) in [
+            (Scheme::newmark(0.25, 0.5).unwrap(), 0, true),
+            (Scheme::generalized_alpha(0.8).unwrap(), 0, true),
+            (Scheme::generalized_alpha(0.8).unwrap(), 0, false),
+            (Scheme::newmark(0.25, 0.5).unwrap(), 7, false),
+        ] {
+            let inputs = ModelInputs {
+                mass: ArrayView::new(&MASS, &SQUARE),
+                stiffness: ArrayView::new(&STIFFNESS, &SQUARE),
+                dt,
+                damping: None,
+                kernel: Some(ArrayView::new(&k, &kernel_shape)),
+                output_displacement: None,
+                output_velocity: None,
+                scheme,
+                memory_block,
+                state_space: fitted.then_some(state_space),
+            };
+            let model = Model::new(&inputs).unwrap();
+            let force = |step: usize, s: usize, i: usize| {
+                (0.3 * step as f64 + 1.7 * s as f64 + i as f64).sin() * (1.0 + s as f64)
+            };
+            let lanes = |step: usize| -> Vec<SeedLanes> {
+                (0..N)
+                    .map(|i| Lanes(std::array::from_fn(|s| force(step, s, i))))
+                    .collect()
+            };
+            let shared = Shared::new(&model).unwrap();
+            let (mut group, finite) = Group::new(&shared, &lanes(0));
+            assert_eq!(finite, [true; GROUP]);
+            let zeros = [0.0; N];
+            let mut steppers: Vec<Stepper> = (0..GROUP)
+                .map(|s| {
+                    let f0: Vec<f64> = (0..N).map(|i| force(0, s, i)).collect();
+                    Stepper::new(&model.system(), scheme, &zeros, &zeros, &f0).unwrap()
+                })
+                .collect();
+            for step in 1..700 {
+                let finite = crate::simd::widest(|| group.step(&lanes(step)));
+                assert_eq!(finite, [true; GROUP]);
+                for (s, stepper) in steppers.iter_mut().enumerate() {
+                    let f: Vec<f64> = (0..N).map(|i| force(step, s, i)).collect();
+                    stepper.step(&f).unwrap();
+                    for i in 0..N {
+                        assert_eq!(
+                            (group.displacement()[i].0[s], group.velocity()[i].0[s]),
+                            (stepper.displacement()[i], stepper.velocity()[i]),
+                            "{scheme:?} block {memory_block} fitted {fitted} step {step} seed {s} DOF {i}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
