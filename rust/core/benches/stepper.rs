@@ -10,7 +10,9 @@
 //! * `run/1000_steps`: `Simulation::new(..)?.run()` for 1000 steps (the memory
 //!   fills only after 1200 steps, so the history gets longer along this run);
 //! * `campaign/state_space_step`, `campaign/convolution_step`: one step of a
-//!   campaign seed (`run_seed`) on the paper's shape: five identical 6-DOF
+//!   lock-step group of 8 campaign seeds on one thread (`run_seeds`), per
+//!   seed, and `campaign/*_single` of one seed alone (`run_seed`, a group
+//!   padded with inert seeds), on the paper's shape: five identical 6-DOF
 //!   modules chained by springs, 24 connector outputs of 6 DOF each, 50 wave
 //!   components, and either 705 two-state modes (per module 10 kernel entries
 //!   of 6 to 32 modes, like the paper's fit) or the convolution of 1201 lags;
@@ -22,11 +24,11 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use vlfs_core::campaign::{Harmonics, Schedule, run_seed};
+use vlfs_core::campaign::{Harmonics, Schedule, run_seed, run_seeds};
 use vlfs_core::memory::{Evaluation, MemoryConvolution};
 use vlfs_core::{ArrayView, Inputs, Model, ModelInputs, Scheme, Simulation};
 
@@ -315,29 +317,40 @@ fn campaign(c: &mut Criterion) {
             state_space,
         };
         let model = Model::new(&inputs).unwrap();
-        let seed = |n_steps: usize| {
-            let schedule = Schedule {
-                n_steps,
-                ramp: 20.0,
-                discard: 0,
-                extra: None,
-                offset: None,
-                peaks: 10,
-            };
+        let schedule = |n_steps: usize| Schedule {
+            n_steps,
+            ramp: 20.0,
+            discard: 0,
+            extra: None,
+            offset: None,
+            peaks: 10,
+        };
+        let seeds = vec![harmonics; 8];
+        // Seconds of `seeds` seeds of `n_steps`, on one thread.
+        let run = |n_steps: usize, seeds: &[Harmonics]| {
             let start = Instant::now();
-            black_box(run_seed(&model, &schedule, &harmonics, false, &cancel).unwrap());
+            if let [seed] = seeds {
+                black_box(run_seed(&model, &schedule(n_steps), seed, false, &cancel).unwrap());
+            } else {
+                let done = AtomicUsize::new(0);
+                let outcomes = run_seeds(&model, &schedule(n_steps), seeds, &[], 1, &cancel, &done);
+                assert!(black_box(outcomes).iter().all(|o| o.is_ok()));
+            }
             start.elapsed()
         };
         let (short, long) = (1300, 5300);
-        group.bench_function(name, |bencher| {
-            bencher.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    total += seed(long).saturating_sub(seed(short)) / (long - short) as u32;
-                }
-                total
+        for (suffix, seeds) in [("", &seeds[..]), ("_single", &seeds[..1])] {
+            group.bench_function(format!("{name}{suffix}"), |bencher| {
+                bencher.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iters {
+                        let between = run(long, seeds).saturating_sub(run(short, seeds));
+                        total += between / ((long - short) * seeds.len()) as u32;
+                    }
+                    total
+                });
             });
-        });
+        }
     }
     group.finish();
 }

@@ -271,6 +271,29 @@ fn window_row<'v>(window: Option<(usize, ArrayView<'v>)>, step: usize) -> Option
     Some(&rows.data[r * width..(r + 1) * width])
 }
 
+/// The force at `step` (N, a seed a lane): the waves, the ramp, the extra force.
+#[inline(always)]
+fn force_at(
+    waves: &mut SeedWaves<GROUP>,
+    schedule: &Schedule<'_>,
+    dt: f64,
+    step: usize,
+    force: &mut [SeedLanes],
+) {
+    let t = step as f64 * dt;
+    force.copy_from_slice(waves.at(step));
+    if schedule.ramp > 0.0 && t < schedule.ramp {
+        let r = Lanes::splat(0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos()));
+        force.iter_mut().for_each(|f| *f = *f * r);
+    }
+    if let Some(row) = window_row(schedule.extra, step) {
+        force
+            .iter_mut()
+            .zip(row)
+            .for_each(|(f, &e)| *f = *f + Lanes::splat(e));
+    }
+}
+
 /// The seeds of one group (at most [`GROUP`]), `record`ed ones keeping their
 /// output history; `done` counts each seed as it ends. `cancel` is polled
 /// every 1024 steps.
@@ -314,27 +337,13 @@ fn run_group(
         .map(|s| if active[s] { seeds[s] } else { none })
         .collect();
     let mut waves = SeedWaves::<GROUP>::new(&lanes, n, dt);
-    let mut force_at = |step: usize, force: &mut [SeedLanes]| {
-        let t = step as f64 * dt;
-        force.copy_from_slice(waves.at(step));
-        if schedule.ramp > 0.0 && t < schedule.ramp {
-            let r = Lanes::splat(0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos()));
-            force.iter_mut().for_each(|f| *f = *f * r);
-        }
-        if let Some(row) = window_row(schedule.extra, step) {
-            force
-                .iter_mut()
-                .zip(row)
-                .for_each(|(f, &e)| *f = *f + Lanes::splat(e));
-        }
-    };
     let mut end = |s: usize, outcome: SeedOutcome, active: &mut [bool; GROUP]| {
         outcomes[s] = Some(outcome);
         active[s] = false;
         done.fetch_add(1, Ordering::Relaxed);
     };
     let mut force = vec![Lanes::ZERO; n];
-    crate::simd::widest(|| force_at(0, &mut force));
+    crate::simd::widest(|| force_at(&mut waves, schedule, dt, 0, &mut force));
     let (mut group, mut finite) = Group::new(shared, &force);
     let mut stats = Running::new(n_out, schedule.peaks);
     let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
@@ -345,7 +354,7 @@ fn run_group(
         || {
             for step in 0..schedule.n_steps {
                 if step > 0 {
-                    force_at(step, &mut force);
+                    force_at(&mut waves, schedule, dt, step, &mut force);
                     finite = group.step(&force);
                 }
                 for s in 0..GROUP {

@@ -2,7 +2,7 @@
 //! thread, SIMD lanes across the seeds ([`Lanes`]), every state a seed a lane.
 //!
 //! A step is the one of [`crate::stepper`] for all the seeds at once: the
-//! memory's history ([`Radiation`]: the state-space modes or the convolution,
+//! memory's history ([`SeedRadiation`]: the state-space modes or the convolution,
 //! their coefficients read once for the group), the `n x 4n` gain times the
 //! `4n x GROUP` states, the Newmark update. Each shared coefficient is read
 //! once a step for the whole group, and each lane does its seed's arithmetic
@@ -27,9 +27,11 @@ pub(crate) const GROUP: usize = LANES;
 /// A group's states, a seed a lane.
 pub(crate) type SeedLanes = Lanes<GROUP>;
 
-/// The memory of a group's seeds.
+/// The memory of a group's seeds (made once per group, so the variants'
+/// sizes do not matter).
 #[derive(Debug, Clone)]
-enum Radiation {
+#[allow(clippy::large_enum_variant)]
+enum SeedRadiation {
     /// The convolution of every seed, seed by seed (`[s n + i]`), with the
     /// group's velocities and histories gathered that way.
     Convolution {
@@ -40,12 +42,12 @@ enum Radiation {
     StateSpace(SeedStateSpace<GROUP>),
 }
 
-impl Radiation {
+impl SeedRadiation {
     /// `out` = the history part of the memory force at the next step.
     #[inline(always)]
     fn history(&mut self, out: &mut [SeedLanes]) {
         match self {
-            Radiation::Convolution {
+            SeedRadiation::Convolution {
                 memory, history, ..
             } => {
                 memory.history(history);
@@ -54,7 +56,7 @@ impl Radiation {
                     *out = Lanes(std::array::from_fn(|s| history[s * n + i]));
                 }
             }
-            Radiation::StateSpace(memory) => memory.history(out),
+            SeedRadiation::StateSpace(memory) => memory.history(out),
         }
     }
 
@@ -62,7 +64,7 @@ impl Radiation {
     #[inline(always)]
     fn push(&mut self, v: &[SeedLanes]) {
         match self {
-            Radiation::Convolution {
+            SeedRadiation::Convolution {
                 memory, velocity, ..
             } => {
                 let n = v.len();
@@ -73,7 +75,7 @@ impl Radiation {
                 }
                 memory.push(velocity);
             }
-            Radiation::StateSpace(memory) => memory.push(v),
+            SeedRadiation::StateSpace(memory) => memory.push(v),
         }
     }
 }
@@ -83,7 +85,7 @@ impl Radiation {
 pub(crate) struct Shared<'m> {
     pub(crate) model: &'m Model<'m>,
     iteration: Iteration,
-    memory: Option<Radiation>,
+    memory: Option<SeedRadiation>,
 }
 
 impl<'m> Shared<'m> {
@@ -94,13 +96,13 @@ impl<'m> Shared<'m> {
         let memory =
             system.kernel.map(
                 |(kernel, n_lags)| match (system.state_space, system.memory_block) {
-                    (Some(fit), _) => Radiation::StateSpace(SeedStateSpace::new(&fit, n)),
+                    (Some(fit), _) => SeedRadiation::StateSpace(SeedStateSpace::new(&fit, n)),
                     (None, block) => {
                         let evaluation = match block {
                             0 => Evaluation::automatic(n_lags),
                             b => Evaluation::Blocked(b),
                         };
-                        Radiation::Convolution {
+                        SeedRadiation::Convolution {
                             memory: MemoryConvolution::for_seeds(
                                 kernel, n_lags, n, dt, GROUP, evaluation,
                             ),
@@ -126,7 +128,7 @@ pub(crate) struct Group<'s> {
     scheme: Scheme,
     /// `[forces; x; v; a]` as in [`crate::stepper::Stepper`].
     work: Vec<SeedLanes>,
-    memory: Option<Radiation>,
+    memory: Option<SeedRadiation>,
     /// Memory force `R_n` and external force `F_n` at the current step.
     memory_force: Vec<SeedLanes>,
     force: Vec<SeedLanes>,

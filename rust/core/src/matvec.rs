@@ -78,8 +78,8 @@ impl LaneMatrix {
         for first in (0..self.rows).step_by(CHUNK * LANES) {
             let height = (CHUNK * LANES).min(self.rows.next_multiple_of(LANES) - first);
             let data = &self.data[at..at + height * self.cols];
-            for top in (0..height).step_by(LANES) {
-                let end = self.rows.min(first + top + LANES);
+            for top in (0..height.min(self.rows - first)).step_by(4) {
+                let end = self.rows.min(first + top + 4);
                 rows_across(data, height, top, x, &mut y[first + top..end]);
             }
             at += height * self.cols;
@@ -87,8 +87,10 @@ impl LaneMatrix {
     }
 }
 
-/// Rows `top..top + LANES` of a chunk `height` rows high (`data`, column by
-/// column) times `W` vectors, into the first `y.len()` of them.
+/// Rows `top..top + 4` of a chunk `height` rows high (`data`, column by
+/// column) times `W` vectors, into `y` (up to four of them). Four rows at a
+/// time, each with its even and odd sums, are eight named registers: arrays
+/// of accumulators end up on the stack.
 #[inline(always)]
 fn rows_across<const W: usize>(
     data: &[f64],
@@ -97,27 +99,39 @@ fn rows_across<const W: usize>(
     x: &[Lanes<W>],
     y: &mut [Lanes<W>],
 ) {
-    let column =
-        |k: usize| -> &[f64; LANES] { data[k * height + top..][..LANES].try_into().unwrap() };
-    let mut even = [Lanes::<W>::ZERO; LANES];
-    let mut odd = [Lanes::<W>::ZERO; LANES];
-    let pairs = x.chunks_exact(2);
-    let last = pairs.remainder();
-    for (p, pair) in pairs.enumerate() {
-        let (a, b) = (column(2 * p), column(2 * p + 1));
-        for r in 0..LANES {
-            even[r] = even[r] + Lanes::splat(a[r]) * pair[0];
-            odd[r] = odd[r] + Lanes::splat(b[r]) * pair[1];
-        }
+    let rows = |column: &[f64]| -> [Lanes<W>; 4] {
+        let a: &[f64; 4] = column[top..top + 4].try_into().unwrap();
+        a.map(Lanes::splat)
+    };
+    let mut even = [Lanes::ZERO; 4];
+    let mut odd = [Lanes::ZERO; 4];
+    let [e0, e1, e2, e3] = &mut even;
+    let [o0, o1, o2, o3] = &mut odd;
+    let columns = data.chunks_exact(height);
+    let mut pairs = columns.clone().zip(columns.skip(1)).step_by(2);
+    for (xs, (a, b)) in x.chunks_exact(2).zip(&mut pairs) {
+        let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (rows(a), rows(b));
+        *e0 = *e0 + a0 * xs[0];
+        *e1 = *e1 + a1 * xs[0];
+        *e2 = *e2 + a2 * xs[0];
+        *e3 = *e3 + a3 * xs[0];
+        *o0 = *o0 + b0 * xs[1];
+        *o1 = *o1 + b1 * xs[1];
+        *o2 = *o2 + b2 * xs[1];
+        *o3 = *o3 + b3 * xs[1];
     }
-    if let [s] = last {
-        let a = column(x.len() - 1);
-        for r in 0..LANES {
-            even[r] = even[r] + Lanes::splat(a[r]) * *s;
-        }
+    if let ([s], Some(column)) = (
+        x.chunks_exact(2).remainder(),
+        data.chunks_exact(height).last(),
+    ) {
+        let [a0, a1, a2, a3] = rows(column);
+        *e0 = *e0 + a0 * *s;
+        *e1 = *e1 + a1 * *s;
+        *e2 = *e2 + a2 * *s;
+        *e3 = *e3 + a3 * *s;
     }
-    for (r, y) in y.iter_mut().enumerate() {
-        *y = even[r] + odd[r];
+    for ((y, e), o) in y.iter_mut().zip(even).zip(odd) {
+        *y = e + o;
     }
 }
 

@@ -436,8 +436,10 @@ struct SeedGroups<const K: usize, const W: usize> {
     channels: Vec<(usize, usize, usize)>,
     /// The modes' coefficients, channel after channel.
     coefficients: Vec<[f64; K]>,
-    /// Per mode: `[z1, z2]`, a seed a lane.
-    state: Vec<[Lanes<W>; 2]>,
+    /// Per mode: `z1` and `z2`, a seed a lane (apart: together as pairs, LLVM
+    /// mixes the two states' lanes in shuffles).
+    first: Vec<Lanes<W>>,
+    second: Vec<Lanes<W>>,
     /// Per channel: `sum c1 z1 + c2 z2` after the last push.
     history: Vec<Lanes<W>>,
 }
@@ -447,7 +449,8 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
         let channels = channels(modes);
         Self {
             history: vec![Lanes::ZERO; channels.len()],
-            state: vec![[Lanes::ZERO; 2]; modes.len()],
+            first: vec![Lanes::ZERO; modes.len()],
+            second: vec![Lanes::ZERO; modes.len()],
             coefficients: channels.iter().flat_map(|c| c.modes.clone()).collect(),
             channels: channels
                 .iter()
@@ -468,11 +471,19 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
             let u = v[input];
             let mut sum = Lanes::ZERO;
             let modes = self.coefficients[at..at + count].iter();
-            for (row, z) in modes.zip(&mut self.state[at..at + count]) {
-                let row = row.map(Lanes::splat);
-                let [z1, z2] = update(&row, *z, u);
+            let states = self.first[at..at + count]
+                .iter_mut()
+                .zip(&mut self.second[at..at + count]);
+            for (row, (x1, x2)) in modes.zip(states) {
+                let row: [Lanes<W>; K] = std::array::from_fn(|k| {
+                    // SAFETY: a read of a valid `f64`. Read one by one, the
+                    // coefficients are broadcast; loaded together, LLVM pairs
+                    // neighbours across the two states' lanes in shuffles.
+                    Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) })
+                });
+                let [z1, z2] = update(&row, [*x1, *x2], u);
                 sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
-                *z = [z1, z2];
+                (*x1, *x2) = (z1, z2);
             }
             *history = sum;
             at += count;

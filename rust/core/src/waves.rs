@@ -3,8 +3,8 @@
 //! is seed `l`'s force on that DOF (N), from its own frequencies and
 //! amplitudes. It does not depend on the motion, so it is evaluated [`AHEAD`]
 //! steps at a time: the amplitudes (`2 n_c n` numbers a seed, 24 kB for 50
-//! components on 30 DOF) are read once for [`AHEAD`] steps, and the sums of
-//! [`AHEAD`] steps and [`CHUNK`] DOF stay in registers. Each DOF's sum runs
+//! components on 30 DOF) are read once for [`AHEAD`] steps, whose sums stay
+//! in registers, a DOF at a time. Each DOF's sum runs
 //! over the components in order, `f += re_j cos_j - im_j sin_j` from zero, the
 //! same in every lane and every vector extension.
 
@@ -13,9 +13,6 @@ use crate::simd::Lanes;
 
 /// Steps evaluated together.
 const AHEAD: usize = 4;
-
-/// DOF summed together in registers.
-const CHUNK: usize = 4;
 
 /// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, lane by lane, advanced step
 /// by step by a rotation through `w_j dt` and computed afresh every
@@ -83,9 +80,8 @@ impl<const W: usize> Phasors<W> {
 /// The force of a group's harmonics at the steps `first..first + AHEAD`.
 pub(crate) struct SeedWaves<const W: usize> {
     n: usize,
-    /// Chunk by chunk of [`CHUNK`] DOF (the last maybe fewer), component by
-    /// component, the real then the imaginary parts of the chunk's DOF: the
-    /// chunk from DOF `first` is `amplitudes[2 n_c first..2 n_c (first + width)]`.
+    /// DOF by DOF, component by component, the real then the imaginary part:
+    /// `[(i n_c + j) 2 + part]`.
     amplitudes: Vec<Lanes<W>>,
     phasors: Phasors<W>,
     /// Per component, `cos(w_j t)` and `sin(w_j t)` at the block's steps.
@@ -109,14 +105,9 @@ impl<const W: usize> SeedWaves<W> {
         for (l, seed) in seeds.iter().enumerate() {
             for (j, &w) in seed.omega.iter().enumerate() {
                 omega[j].0[l] = w;
-                for first in (0..n).step_by(CHUNK) {
-                    let width = CHUNK.min(n - first);
-                    for (part, values) in [seed.real, seed.imag].iter().enumerate() {
-                        for i in first..first + width {
-                            let at = 2 * n_c * first + (2 * j + part) * width + i - first;
-                            amplitudes[at].0[l] = values[j * n + i];
-                        }
-                    }
+                for i in 0..n {
+                    amplitudes[(i * n_c + j) * 2].0[l] = seed.real[j * n + i];
+                    amplitudes[(i * n_c + j) * 2 + 1].0[l] = seed.imag[j * n + i];
                 }
             }
         }
@@ -160,33 +151,21 @@ impl<const W: usize> SeedWaves<W> {
                 (c[k], s[k]) = (cos, sin);
             }
         }
-        for start in (0..self.n).step_by(CHUNK) {
-            match self.n - start {
-                1 => self.chunk::<1>(start),
-                2 => self.chunk::<2>(start),
-                3 => self.chunk::<3>(start),
-                _ => self.chunk::<CHUNK>(start),
-            }
-        }
-    }
-
-    /// DOF `first..first + B` of the block's forces.
-    #[inline(always)]
-    fn chunk<const B: usize>(&mut self, first: usize) {
         let n_c = self.cos.len();
-        let chunk = &self.amplitudes[2 * n_c * first..2 * n_c * (first + B)];
-        let (parts, _) = chunk.as_chunks::<B>();
-        let mut sums = [[Lanes::ZERO; B]; AHEAD];
-        for ((parts, cos), sin) in parts.chunks_exact(2).zip(&self.cos).zip(&self.sin) {
-            let (re, im) = (&parts[0], &parts[1]);
-            for k in 0..AHEAD {
-                for b in 0..B {
-                    sums[k][b] = sums[k][b] + (re[b] * cos[k] - im[b] * sin[k]);
-                }
+        for i in 0..self.n {
+            let parts = &self.amplitudes[2 * n_c * i..2 * n_c * (i + 1)];
+            let mut sums = [Lanes::ZERO; AHEAD];
+            let [s0, s1, s2, s3] = &mut sums;
+            for ((parts, cos), sin) in parts.chunks_exact(2).zip(&self.cos).zip(&self.sin) {
+                let (re, im) = (parts[0], parts[1]);
+                *s0 = *s0 + (re * cos[0] - im * sin[0]);
+                *s1 = *s1 + (re * cos[1] - im * sin[1]);
+                *s2 = *s2 + (re * cos[2] - im * sin[2]);
+                *s3 = *s3 + (re * cos[3] - im * sin[3]);
             }
-        }
-        for (k, sum) in sums.iter().enumerate() {
-            self.forces[k * self.n + first..][..B].copy_from_slice(sum);
+            for (k, sum) in sums.into_iter().enumerate() {
+                self.forces[k * self.n + i] = sum;
+            }
         }
     }
 }
