@@ -369,3 +369,163 @@ fn more_peaks_than_a_record_can_have_are_refused_naming_the_argument() {
     };
     assert!(run_seed(&model, &fifty, &seed, false, &AtomicBool::new(false)).is_ok());
 }
+
+/// A state-space fit on the 3 DOF: damped rotations (two of them on one
+/// channel), a general two-state mode and a dense three-state block, as
+/// `(a, b, c, q)`.
+fn fit() -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
+    let q = 9;
+    let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
+    for (r, (input, output)) in [(0, 0), (1, 1), (0, 0)].into_iter().enumerate() {
+        let (rho, theta, s) = (0.97 - 0.01 * r as f64, 0.2 + 0.1 * r as f64, 2 * r);
+        a[s * q + s] = rho * theta.cos();
+        a[s * q + s + 1] = -rho * theta.sin();
+        a[(s + 1) * q + s] = rho * theta.sin();
+        a[(s + 1) * q + s + 1] = rho * theta.cos();
+        b[s * N + input] = 0.3;
+        c[output * q + s] = 1.0 + r as f64;
+        c[output * q + s + 1] = -0.5;
+    }
+    // States 6..9: a block reading DOF 1 and 2, feeding DOF 2.
+    for (i, j, v) in [
+        (6, 6, 0.9),
+        (6, 7, 0.1),
+        (7, 7, 0.8),
+        (8, 6, 0.05),
+        (8, 8, 0.7),
+    ] {
+        a[i * q + j] = v;
+    }
+    for (i, j, v) in [(6, 1, 0.2), (7, 2, 0.1), (8, 2, -0.1)] {
+        b[i * N + j] = v;
+    }
+    for (i, j, v) in [(2, 6, 1.0), (2, 7, 2.0), (2, 8, -1.0)] {
+        c[i * q + j] = v;
+    }
+    (a, b, c, q)
+}
+
+#[test]
+fn a_seed_is_bitwise_the_same_in_any_group_position_batch_or_thread_count() {
+    // 20 seeds (groups of 8: 8, 8 and 4 padded), one with fewer components;
+    // the convolution blocked and by FFT far lags, and a state-space fit;
+    // statistics, the offset case, peaks and a recorded history.
+    let dt = 0.05;
+    let (a, b, c, q) = fit();
+    let (qa, qb, qc) = ([q, q], [q, N], [N, q]);
+    let fitted = [
+        ArrayView::new(&a, &qa),
+        ArrayView::new(&b, &qb),
+        ArrayView::new(&c, &qc),
+    ];
+    let mut parts: Vec<_> = (0..20).map(harmonics).collect();
+    parts[19].0.truncate(3);
+    parts[19].1.truncate(3 * N);
+    parts[19].2.truncate(3 * N);
+    let seeds: Vec<Harmonics> = parts
+        .iter()
+        .map(|(o, r, i)| Harmonics {
+            omega: o,
+            real: r,
+            imag: i,
+        })
+        .collect();
+    let offset: Vec<f64> = (0..80).map(|k| (k as f64 * 0.1).sin()).collect();
+    let offset_shape = [40, 2];
+    let schedule = Schedule {
+        n_steps: 1200,
+        ramp: 5.0,
+        discard: 100,
+        extra: None,
+        offset: Some((500, ArrayView::new(&offset, &offset_shape))),
+        peaks: 3,
+    };
+    for (lags, state_space) in [(61, None), (300, None), (61, Some(fitted))] {
+        let k = kernel(lags, dt);
+        let ks = [lags, N, N];
+        let model = Model::new(&ModelInputs {
+            state_space,
+            ..model_inputs(&k, &ks, dt)
+        })
+        .unwrap();
+        let run = |which: &[Harmonics], record: &[bool], threads: usize| {
+            let done = AtomicUsize::new(0);
+            let cancel = AtomicBool::new(false);
+            let out = run_seeds(&model, &schedule, which, record, threads, &cancel, &done);
+            assert_eq!(done.into_inner(), which.len());
+            out.into_iter().map(|r| r.unwrap()).collect::<Vec<_>>()
+        };
+        let mut record = vec![false; 20];
+        record[13] = true;
+        let all = run(&seeds, &record, 2);
+        assert!(all.iter().all(|r| r.statistics.len() == 2));
+        assert_eq!(all[13].history.len(), 1200 * 2);
+        assert!(
+            all.iter()
+                .enumerate()
+                .all(|(s, r)| r.history.is_empty() == (s != 13))
+        );
+        // Seed 13: lane 5 of group 1 above; lane 0 of a group of three here,
+        // lane 0 of group 1 of the seeds from 5 on, and alone.
+        let few = run(&[seeds[13], seeds[2], seeds[19]], &[true], 1);
+        assert_eq!(few, [all[13].clone(), all[2].clone(), all[19].clone()]);
+        let from_five = run(&seeds[5..], &record[5..], 3);
+        assert_eq!(from_five, all[5..]);
+        let alone = run_seed(&model, &schedule, &seeds[13], true, &AtomicBool::new(false));
+        assert_eq!(alone.unwrap(), all[13]);
+        assert_ne!(all[0], all[1]);
+    }
+}
+
+#[test]
+fn a_diverging_seed_fails_alone_and_leaves_the_others_bitwise_unchanged() {
+    // Seed 1's force reaches 3e308 (cos t - cos 2t times 1.5e308): it overflows.
+    let (dt, lags) = (0.05, 61);
+    let k = kernel(lags, dt);
+    let ks = [lags, N, N];
+    let model = Model::new(&model_inputs(&k, &ks, dt)).unwrap();
+    let (o0, r0, i0) = harmonics(0);
+    let (o2, r2, i2) = harmonics(2);
+    let huge_real = [1.5e308, 0.0, 0.0, -1.5e308, 0.0, 0.0];
+    let seeds = [
+        Harmonics {
+            omega: &o0,
+            real: &r0,
+            imag: &i0,
+        },
+        Harmonics {
+            omega: &[1.0, 2.0],
+            real: &huge_real,
+            imag: &[0.0; 6],
+        },
+        Harmonics {
+            omega: &o2,
+            real: &r2,
+            imag: &i2,
+        },
+    ];
+    let schedule = Schedule {
+        n_steps: 1000,
+        ramp: 0.0,
+        discard: 0,
+        extra: None,
+        offset: None,
+        peaks: 2,
+    };
+    let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+    let out = run_seeds(&model, &schedule, &seeds, &[false, true], 1, &cancel, &done);
+    assert_eq!(done.into_inner(), 3);
+    match &out[1] {
+        Err(vlfs_core::Error::Diverged { step, time }) => {
+            assert!(
+                *step > 0 && (time - *step as f64 * dt).abs() < 1e-12,
+                "{step} {time}"
+            );
+        }
+        other => panic!("seed 1: {other:?}"),
+    }
+    for s in [0, 2] {
+        let alone = run_seed(&model, &schedule, &seeds[s], false, &cancel).unwrap();
+        assert_eq!(out[s].as_ref().unwrap(), &alone, "seed {s}");
+    }
+}
