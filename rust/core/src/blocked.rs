@@ -17,8 +17,10 @@
 //!
 //! Several inputs with the same kernel (identical modules, and the seeds of a
 //! lock-step group) are its columns: the kernel is stored once and read for
-//! all of them, each column's sum being the product above, the same whatever
-//! the number of columns.
+//! all of them, a block's known part one product per column and a step's
+//! lags into its own block one product for all the columns. A column's sums
+//! depend on the number of columns (the products' shapes), not on the others'
+//! values.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -81,10 +83,6 @@ impl BlockedSum {
             sum.column_mut(c)[(lags - 1) * n..lags * n].copy_from_slice(v0);
         }
         sum
-    }
-
-    fn column(&self, c: usize) -> &[f64] {
-        &self.buffer[c * self.capacity * self.n..(c + 1) * self.capacity * self.n]
     }
 
     fn column_mut(&mut self, c: usize) -> &mut [f64] {
@@ -156,17 +154,25 @@ impl BlockedSum {
             for (i, o) in out.iter_mut().enumerate() {
                 *o = self.known[(i, c * self.block + s)];
             }
-            if s > 0 {
-                let recent = &self.column(c)[(newest + 1 - s) * n..(newest + 1) * n];
-                matmul(
-                    MatMut::from_column_major_slice_mut(out, n, 1),
-                    Accum::Add,
-                    self.newest_lags(s),
-                    MatRef::from_column_major_slice(recent, s * n, 1),
-                    1.0,
-                    Par::Seq,
-                );
-            }
+        }
+        if s > 0 {
+            // The lags into this block's own velocities, all columns at once:
+            // their last `s` velocities are a column a `capacity n` apart.
+            let stride = self.capacity * n;
+            let recent = MatRef::from_column_major_slice_with_stride(
+                &self.buffer[(newest + 1 - s) * n..],
+                s * n,
+                self.cols,
+                stride,
+            );
+            matmul(
+                MatMut::from_column_major_slice_mut(out, n, self.cols),
+                Accum::Add,
+                self.newest_lags(s),
+                recent,
+                1.0,
+                Par::Seq,
+            );
         }
         self.in_block = (s + 1) % self.block;
     }
