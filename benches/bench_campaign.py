@@ -14,11 +14,14 @@ printed in seeds per minute on this machine:
   by partitioned FFT, identical modules convolved together;
 - Rust state-space: ``[solver] radiation = "state-space"`` at its default
   tolerance (connector loads within 1% RMS of the convolution);
-each single seed on one thread and batched (``--seeds`` seeds on all cores);
+each single seed on one thread and batched (``--seeds`` seeds on all cores;
+the engine steps seeds in lock-step groups of 8 on one thread, so 16 seeds
+give each of 2 cores a group, and a single seed is a group padded with 7
+inert seeds, at the cost of the 8);
 and the fast exact campaign of the paper's case with its impact, whose seeds
 give both cases (waves, waves+impact) from one run by superposition.
 
-    python benches/bench_campaign.py [--measure 600] [--seeds 8]
+    python benches/bench_campaign.py [--measure 600] [--seeds 16]
 """
 
 from __future__ import annotations
@@ -116,7 +119,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--measure", type=float, default=600.0, help="storm seconds per seed timed")
     parser.add_argument("--reference-measure", type=float, default=60.0)
-    parser.add_argument("--seeds", type=int, default=8, help="seeds in the batched runs")
+    parser.add_argument(
+        "--seeds", type=int, default=16, help="seeds in the batched runs (groups of 8 a thread)"
+    )
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument(
         "--memory", type=float, default=60.0, help="radiation memory (s); the issue's case: 60"

@@ -8,6 +8,13 @@ be extended with more seeds later. Each seed's connector loads are reduced in
 Rust to max, min, mean and standard deviation over the record after the
 start-up ramp; only the seeds in ``histories`` keep their time series.
 
+Rust steps the seeds of a chunk in lock-step groups of 8 on one thread, one
+seed a SIMD lane, so the model's coefficients are read once for 8 seeds; a
+seed's arithmetic stays its own, so its results are bitwise the same whatever
+group it falls in. A chunk's groups share its threads: a ``batch`` that is a
+multiple of 8 per thread keeps every lane busy (a short last group is padded
+with inert seeds, which cost as much as real ones).
+
 The model is linear, so a seed's loads with the impacts are its loads in the
 waves alone plus the impacts' response, which is the same for every seed: the
 campaign steps each seed once, in the waves, and takes the statistics of both
@@ -293,7 +300,8 @@ def montecarlo(
     duration : float, optional
         Record length per seed (s); default the scenario's ``[time] duration``.
     batch : int, optional
-        Seeds per chunk (default 16): the unit of checkpointing and of Dask tasks.
+        Seeds per chunk (default 16): the unit of checkpointing and of Dask tasks,
+        stepped in groups of 8 a thread.
     threads : int, optional
         Rust threads per chunk (default: the machine's cores; 1 on Dask workers).
     client : dask.distributed.Client, optional

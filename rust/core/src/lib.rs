@@ -14,7 +14,8 @@
 //! The effective matrix is factorised and inverted once per run ([`stepper`]);
 //! a step is the memory history, exact but cheap (blocked near lags, FFT far
 //! lags, identical modules together: [`memory`]) or from a state-space fit,
-//! plus one matrix-vector product.
+//! plus one matrix-vector product. Seed campaigns step their seeds in
+//! lock-step groups, SIMD lanes across the seeds ([`campaign`]).
 //!
 //! This crate knows nothing of Python; `vlfs-py` binds it.
 

@@ -1,5 +1,6 @@
-//! `run_campaign`: many seeds of one model on Rust threads, the GIL released
-//! while they run; Ctrl-C cancels them, `progress` hears of each finished seed.
+//! `run_campaign`: many seeds of one model on Rust threads, in lock-step
+//! groups of 8 seeds a thread (`vlfs_core::campaign`), the GIL released while
+//! they run; Ctrl-C cancels them, `progress` hears of each finished seed.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
