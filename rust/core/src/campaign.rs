@@ -323,6 +323,7 @@ fn run_group(
         };
         if let Err(err) = check(model, schedule, seed).and(reserved) {
             outcomes[s] = Some(Err(err));
+            done.fetch_add(1, Ordering::Relaxed);
         }
     }
     // Lanes past the seeds and of refused seeds are inert: no waves, no results.

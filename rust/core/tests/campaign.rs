@@ -478,8 +478,9 @@ fn a_seed_is_bitwise_the_same_in_any_group_position_batch_or_thread_count() {
 }
 
 #[test]
-fn a_diverging_seed_fails_alone_and_leaves_the_others_bitwise_unchanged() {
+fn a_diverging_or_refused_seed_fails_alone_and_leaves_the_others_bitwise_unchanged() {
     // Seed 1's force reaches 3e308 (cos t - cos 2t times 1.5e308): it overflows.
+    // Seed 3's amplitudes have the wrong length: refused, its lane inert.
     let (dt, lags) = (0.05, 61);
     let k = kernel(lags, dt);
     let ks = [lags, N, N];
@@ -503,6 +504,11 @@ fn a_diverging_seed_fails_alone_and_leaves_the_others_bitwise_unchanged() {
             real: &r2,
             imag: &i2,
         },
+        Harmonics {
+            omega: &o2,
+            real: &r2[1..],
+            imag: &i2,
+        },
     ];
     let schedule = Schedule {
         n_steps: 1000,
@@ -514,7 +520,18 @@ fn a_diverging_seed_fails_alone_and_leaves_the_others_bitwise_unchanged() {
     };
     let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
     let out = run_seeds(&model, &schedule, &seeds, &[false, true], 1, &cancel, &done);
-    assert_eq!(done.into_inner(), 3);
+    assert_eq!(done.into_inner(), 4);
+    assert!(
+        matches!(
+            &out[3],
+            Err(vlfs_core::Error::Shape {
+                argument: "amplitude_real",
+                ..
+            })
+        ),
+        "{:?}",
+        out[3]
+    );
     match &out[1] {
         Err(vlfs_core::Error::Diverged { step, time }) => {
             assert!(
