@@ -11,6 +11,11 @@
 //! a lane in groups of [`LANES`], and stepped in the widest SIMD the processor
 //! has, each lane summing its channel's history; others on their own. A step costs the
 //! nonzeros of the blocks, whatever the memory length.
+//!
+//! A lock-step seed group ([`crate::lockstep`]) has the same modes with lanes
+//! across its seeds instead ([`SeedStateSpace`]): a mode's coefficients are
+//! broadcast once for all the seeds' states, each lane summing its seed's
+//! channel histories in the same order, so bitwise the one-seed memory.
 
 use crate::simd::{LANES, Lanes};
 
