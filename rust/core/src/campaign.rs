@@ -388,7 +388,7 @@ fn run_group(
                 }
                 if recording {
                     for (s, history) in histories.iter_mut().enumerate() {
-                        if active[s] && record[s] {
+                        if active[s] && record.get(s) == Some(&true) {
                             history.extend(y.iter().map(|y| y.0[s]));
                         }
                     }
