@@ -133,9 +133,9 @@ impl Rk4 {
         restoring.subcols_mut(0, n).copy_from(&stiffness);
         restoring.subcols_mut(n, n).copy_from(&damping);
         let memory = system.radiation(v0);
-        let k0_half = memory
-            .as_ref()
-            .map(|m| LaneMatrix::new((square(m.k0_dt()) * faer::Scale(0.5)).as_ref()));
+        let k0_half = system.kernel.map(|(kernel, _)| {
+            LaneMatrix::new((square(&kernel[..n * n]) * faer::Scale(0.5 * dt)).as_ref())
+        });
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);
         let mut dynamics = Dynamics {

@@ -6,6 +6,11 @@
 //! lane arrays of rows at a time (32 rows, in registers) through all the
 //! columns in order, summing the even and the odd columns apart (two chains,
 //! half the add latency) and then together: `y_i = sum_even + sum_odd`.
+//!
+//! [`LaneMatrix::apply_across`] multiplies `W` vectors at once, lanes across
+//! the vectors (a lock-step seed group's states, [`crate::lockstep`]): each
+//! entry of `A` is broadcast once for all of them, and each lane sums in the
+//! order above, so lane `l` is bitwise `apply` of the `l`-th vector.
 
 use faer::MatRef;
 
@@ -60,6 +65,73 @@ impl LaneMatrix {
                 }
             },
         );
+    }
+
+    /// `y[i] = sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
+    /// entries): lane `l` is bitwise [`LaneMatrix::apply`] of the vector of
+    /// the `l`-th lanes. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn apply_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
+        assert_eq!(x.len(), self.cols, "x has one entry a column");
+        assert_eq!(y.len(), self.rows, "y has one entry a row");
+        let mut at = 0;
+        for first in (0..self.rows).step_by(CHUNK * LANES) {
+            let height = (CHUNK * LANES).min(self.rows.next_multiple_of(LANES) - first);
+            let data = &self.data[at..at + height * self.cols];
+            for top in (0..height.min(self.rows - first)).step_by(4) {
+                let end = self.rows.min(first + top + 4);
+                rows_across(data, height, top, x, &mut y[first + top..end]);
+            }
+            at += height * self.cols;
+        }
+    }
+}
+
+/// Rows `top..top + 4` of a chunk `height` rows high (`data`, column by
+/// column) times `W` vectors, into `y` (up to four of them). Four rows at a
+/// time, each with its even and odd sums, are eight named registers: arrays
+/// of accumulators end up on the stack.
+#[inline(always)]
+fn rows_across<const W: usize>(
+    data: &[f64],
+    height: usize,
+    top: usize,
+    x: &[Lanes<W>],
+    y: &mut [Lanes<W>],
+) {
+    let rows = |column: &[f64]| -> [Lanes<W>; 4] {
+        let a: &[f64; 4] = column[top..top + 4].try_into().unwrap();
+        a.map(Lanes::splat)
+    };
+    let mut even = [Lanes::ZERO; 4];
+    let mut odd = [Lanes::ZERO; 4];
+    let [e0, e1, e2, e3] = &mut even;
+    let [o0, o1, o2, o3] = &mut odd;
+    let columns = data.chunks_exact(height);
+    let mut pairs = columns.clone().zip(columns.skip(1)).step_by(2);
+    for (xs, (a, b)) in x.chunks_exact(2).zip(&mut pairs) {
+        let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (rows(a), rows(b));
+        *e0 = *e0 + a0 * xs[0];
+        *e1 = *e1 + a1 * xs[0];
+        *e2 = *e2 + a2 * xs[0];
+        *e3 = *e3 + a3 * xs[0];
+        *o0 = *o0 + b0 * xs[1];
+        *o1 = *o1 + b1 * xs[1];
+        *o2 = *o2 + b2 * xs[1];
+        *o3 = *o3 + b3 * xs[1];
+    }
+    if let ([s], Some(column)) = (
+        x.chunks_exact(2).remainder(),
+        data.chunks_exact(height).last(),
+    ) {
+        let [a0, a1, a2, a3] = rows(column);
+        *e0 = *e0 + a0 * *s;
+        *e1 = *e1 + a1 * *s;
+        *e2 = *e2 + a2 * *s;
+        *e3 = *e3 + a3 * *s;
+    }
+    for ((y, e), o) in y.iter_mut().zip(even).zip(odd) {
+        *y = e + o;
     }
 }
 
@@ -116,6 +188,28 @@ mod tests {
                 for i in 0..rows {
                     let want: f64 = (0..cols).map(|k| a[(i, k)] * x[k]).sum();
                     assert_eq!(y[i], want);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn products_across_lanes_are_the_products_of_each_lane() {
+        // Every lane of `apply_across`, bitwise `apply` of that lane's vector.
+        for (rows, cols) in [(1, 1), (6, 3), (30, 120), (33, 7), (70, 2)] {
+            let a = Mat::from_fn(rows, cols, |i, k| ((i * 7 + k * 13) % 17) as f64 - 8.3);
+            let matrix = LaneMatrix::new(a.as_ref());
+            let x: Vec<Lanes<3>> = (0..cols)
+                .map(|k| Lanes(std::array::from_fn(|l| ((k * 3 + l) as f64 * 0.7).sin())))
+                .collect();
+            let mut y = vec![Lanes([f64::NAN; 3]); rows];
+            crate::simd::widest(|| matrix.apply_across(&x, &mut y));
+            for l in 0..3 {
+                let lane: Vec<f64> = x.iter().map(|v| v.0[l]).collect();
+                let mut want = vec![0.0; rows];
+                matrix.apply(&lane, &mut want);
+                for i in 0..rows {
+                    assert_eq!(y[i].0[l], want[i], "row {i} lane {l} of {rows} x {cols}");
                 }
             }
         }
