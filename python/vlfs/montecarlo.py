@@ -151,26 +151,18 @@ class _Campaign:
 
     def _impact_response(self) -> tuple[int, np.ndarray | None]:
         """First sample and the connector outputs (m, n_outputs) from there on of
-        the impacts alone, by the campaign's engine; ``(0, None)`` without impacts."""
+        the impacts alone, by one run of the engine (a campaign's lock-step group
+        would cost eight seeds for this one); ``(0, None)`` without impacts."""
         if not self.scenario.impacts:
             return 0, None
         start, force = _impact_window(self.structure, self.scenario, self.n_steps, self.dt)
         if force is None:  # impacts that never push
             return 0, np.zeros((1, self.model["output_displacement"].shape[0]))
-        n = force.shape[1]
+        full = np.zeros((self.n_steps, force.shape[1]))
+        full[start : start + force.shape[0]] = force
         model = {k: v for k, v in self.model.items() if v is not None}
-        still = _core.run_campaign(
-            **model,
-            dt=self.dt,
-            omega=np.zeros((1, 1)),
-            amplitude_real=np.zeros((1, 1, n)),
-            amplitude_imag=np.zeros((1, 1, n)),
-            n_steps=self.n_steps,
-            extra_start=start,
-            extra_force=force,
-            record=[True],
-        )
-        return start, np.ascontiguousarray(still["histories"][0][start:])
+        still = _core.solve_cummins(**model, force=full, dt=self.dt, store_states=False)
+        return start, np.ascontiguousarray(still["output"][start:])
 
     def with_impacts(self, history: np.ndarray) -> np.ndarray:
         """A seed's recorded waves-only outputs (n_steps, n_outputs) plus the impacts'."""
