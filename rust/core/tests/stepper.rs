@@ -123,15 +123,19 @@ fn harmonic_forcing_from_rest_matches_the_analytic_solution() {
     );
 }
 
-/// Error at t = 4 s of the damped free decay for each dt.
-fn errors_at_end(scheme: Scheme, dts: &[f64]) -> Vec<f64> {
+/// Error at t = 4 s of the damped free decay for each dt, by `scheme` (RK4 if none).
+fn errors_at_end(scheme: Option<Scheme>, dts: &[f64]) -> Vec<f64> {
     let (m, c, k) = (1.0, 0.4, 16.0);
     dts.iter()
         .map(|&dt| {
             let steps = (4.0 / dt).round() as usize + 1;
             let mut case = Case::sdof(m, c, k, dt, steps);
             case.x0 = vec![1.0];
-            let record = case.run(scheme).unwrap();
+            let record = match scheme {
+                Some(scheme) => case.run(scheme),
+                None => case.run_rk4(&vec![0.0; steps - 1]),
+            }
+            .unwrap();
             (record.displacement[steps - 1] - free_decay(m, c, k, 1.0, 0.0, 4.0)).abs()
         })
         .collect()
@@ -150,7 +154,7 @@ fn assert_second_order(errors: &[f64]) {
 #[test]
 fn average_acceleration_is_second_order() {
     assert_second_order(&errors_at_end(
-        average_acceleration(),
+        Some(average_acceleration()),
         &[0.02, 0.01, 0.005, 0.0025],
     ));
 }
@@ -158,7 +162,7 @@ fn average_acceleration_is_second_order() {
 #[test]
 fn generalized_alpha_is_second_order() {
     assert_second_order(&errors_at_end(
-        Scheme::generalized_alpha(0.6).unwrap(),
+        Some(Scheme::generalized_alpha(0.6).unwrap()),
         &[0.02, 0.01, 0.005, 0.0025],
     ));
 }
@@ -379,23 +383,9 @@ fn divergence_stops_with_the_step_and_time_and_keeps_the_steps_before() {
     assert!(record.displacement.iter().all(|x| x.is_finite()));
 }
 
-/// Error at t = 4 s of the damped free decay by RK4 for each dt (no memory).
-fn rk4_errors_at_end(dts: &[f64]) -> Vec<f64> {
-    let (m, c, k) = (1.0, 0.4, 16.0);
-    dts.iter()
-        .map(|&dt| {
-            let steps = (4.0 / dt).round() as usize + 1;
-            let mut case = Case::sdof(m, c, k, dt, steps);
-            case.x0 = vec![1.0];
-            let record = case.run_rk4(&vec![0.0; steps - 1]).unwrap();
-            (record.displacement[steps - 1] - free_decay(m, c, k, 1.0, 0.0, 4.0)).abs()
-        })
-        .collect()
-}
-
 #[test]
 fn rk4_without_memory_is_fourth_order() {
-    let errors = rk4_errors_at_end(&[0.02, 0.01, 0.005, 0.0025]);
+    let errors = errors_at_end(None, &[0.02, 0.01, 0.005, 0.0025]);
     for pair in errors.windows(2) {
         let order = (pair[0] / pair[1]).log2();
         assert!((order - 4.0).abs() < 0.15, "order {order} from {errors:?}");
