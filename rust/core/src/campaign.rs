@@ -310,7 +310,8 @@ fn run_group(
     let mut outcomes: Vec<Option<SeedOutcome>> = vec![None; seeds.len()];
     let mut histories: Vec<Vec<f64>> = vec![Vec::new(); seeds.len()];
     for (s, seed) in seeds.iter().enumerate() {
-        let samples = schedule.n_steps * n_out;
+        // `check` refuses a record whose sample count overflows; so does this.
+        let samples = schedule.n_steps.saturating_mul(n_out);
         let reserved = match record.get(s) {
             Some(true) => histories[s]
                 .try_reserve_exact(samples)
@@ -326,7 +327,8 @@ fn run_group(
             done.fetch_add(1, Ordering::Relaxed);
         }
     }
-    // Lanes past the seeds and of refused seeds are inert: no waves, no results.
+    // Lanes past the seeds and of refused seeds are inert: no waves (the shared
+    // extra force only), no results.
     let mut active: [bool; GROUP] =
         std::array::from_fn(|s| s < seeds.len() && outcomes[s].is_none());
     let none = Harmonics {

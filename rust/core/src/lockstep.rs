@@ -4,8 +4,10 @@
 //! A step is the one of [`crate::stepper`] for all the seeds at once: the
 //! memory's history ([`SeedRadiation`]: the state-space modes or the convolution,
 //! their coefficients read once for the group), the `n x 4n` gain times the
-//! `4n x GROUP` states, the Newmark update. Each shared coefficient is read
-//! once a step for the whole group, and each lane does its seed's arithmetic
+//! `4n x GROUP` states, the Newmark update. The gain, output and state-space
+//! coefficients and the convolution's spectra are read once a step for the
+//! whole group (the near lags' kernel once per seed and block, once per step
+//! for all of them), and each lane does its seed's arithmetic
 //! alone, in the order of the one-seed kernels, with no sum across lanes: a
 //! seed's result is bitwise the same whatever the other seeds of its group,
 //! its lane, the batch or the threads (the group is always [`GROUP`] wide,
@@ -185,9 +187,10 @@ impl<'s> Group<'s> {
     }
 
     /// Advances every seed one step to `t + dt` under the external force
-    /// `f_next` at `t + dt` (N, a seed a lane), lane by lane bitwise
-    /// [`crate::stepper::Stepper::step`]; returns which lanes are finite. Call
-    /// it inside [`crate::simd::widest`].
+    /// `f_next` at `t + dt` (N, a seed a lane), lane by lane the arithmetic of
+    /// [`crate::stepper::Stepper::step`] (bitwise with a state-space memory;
+    /// with a convolution, to round-off: see [`MemoryConvolution::for_seeds`]);
+    /// returns which lanes are finite. Call it inside [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
         let n = self.n;
@@ -312,6 +315,9 @@ mod tests {
     fn every_lane_is_bitwise_a_stepper_of_its_own() {
         // Newmark and generalized-alpha (R_{n+1} from dt K_0 / 2), the
         // state-space memory, the convolution by FFT far lags and blocked.
+        // (This kernel's near-lag products, one seed's and the group's, take
+        // the same faer kernel; with other shapes a convolution lane equals its
+        // Stepper to round-off only, see MemoryConvolution::for_seeds.)
         let (dt, lags) = (0.05, 300);
         let k = kernel(lags, dt);
         let (a, b, c, q) = fit();

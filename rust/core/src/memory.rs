@@ -246,8 +246,10 @@ impl MemoryConvolution {
     /// identical groups taken for every seed. Each family's kernel (near lags)
     /// and spectra (far lags) are then read once for all the seeds, the FFT
     /// products of a frequency bin going over all the columns at once; each
-    /// column's arithmetic is its own and the same whatever the number of
-    /// seeds, so seed `s` is bitwise a memory of its own.
+    /// column's arithmetic is its own, and the same for any values of the
+    /// others: a seed's memory is bitwise the same in any group of as many
+    /// seeds. The near lags' products have the group's shapes, so it equals a
+    /// memory of its own ([`MemoryConvolution::new`]) to round-off, not bitwise.
     pub(crate) fn for_seeds(
         kernel: &[f64],
         n_lags: usize,
