@@ -13,13 +13,13 @@
 //! explicit: stable only below a time step set by the fastest mode, which
 //! [`Rk4::new`] checks. The stages need the force at the step midpoints.
 
+use faer::Mat;
 use faer::linalg::solvers::Solve;
-use faer::{Mat, MatRef};
 
 use crate::error::{Error, Result};
 use crate::matvec::LaneMatrix;
 use crate::memory::Radiation;
-use crate::stepper::{System, factor_spd};
+use crate::stepper::{System, factor_spd, square};
 
 /// `a = M^{-1} (f - R - C x - B v)` at `[x; v]`.
 struct Dynamics {
@@ -119,11 +119,10 @@ impl Rk4 {
     /// at which a mode of the system (memory left out) would grow.
     pub fn new(system: &System<'_>, x0: &[f64], v0: &[f64], f0: &[f64]) -> Result<Self> {
         let (n, dt) = (system.n, system.dt);
-        let square = |data: &[f64]| MatRef::from_row_major_slice(data, n, n).to_owned();
         let (mass, damping, stiffness) = (
-            square(system.mass),
-            square(system.damping),
-            square(system.stiffness),
+            square(system.mass, n),
+            square(system.damping, n),
+            square(system.stiffness, n),
         );
         let inverse = factor_spd(&mass)?.solve(Mat::<f64>::identity(n, n));
         if let Some(limit) = stability_limit(&inverse, &damping, &stiffness, dt)? {
@@ -133,9 +132,7 @@ impl Rk4 {
         restoring.subcols_mut(0, n).copy_from(&stiffness);
         restoring.subcols_mut(n, n).copy_from(&damping);
         let memory = system.radiation(v0);
-        let k0_half = system.kernel.map(|(kernel, _)| {
-            LaneMatrix::new((square(&kernel[..n * n]) * faer::Scale(0.5 * dt)).as_ref())
-        });
+        let k0_half = system.k0_half().map(|k| LaneMatrix::new(k.as_ref()));
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);
         let mut dynamics = Dynamics {

@@ -50,6 +50,14 @@ pub struct System<'a> {
 }
 
 impl System<'_> {
+    /// `dt K_0 / 2`, the memory's current-step term, if there is a kernel.
+    pub(crate) fn k0_half(&self) -> Option<Mat<f64>> {
+        let n = self.n;
+        self.kernel.map(|(kernel, _)| {
+            square(&kernel[..n * n], n) * faer::Scale(self.dt) * faer::Scale(0.5)
+        })
+    }
+
     /// The memory of a run starting at velocity `v0`, if there is a kernel.
     pub(crate) fn radiation(&self, v0: &[f64]) -> Option<Radiation> {
         let (n, dt) = (self.n, self.dt);
@@ -88,7 +96,8 @@ pub struct Stepper {
     step: usize,
 }
 
-fn square(data: &[f64], n: usize) -> Mat<f64> {
+/// The row-major `n x n` matrix `data`.
+pub(crate) fn square(data: &[f64], n: usize) -> Mat<f64> {
     MatRef::from_row_major_slice(data, n, n).to_owned()
 }
 
@@ -115,9 +124,7 @@ impl Iteration {
         let stiffness = square(system.stiffness, n);
         let mass_factor = factor_spd(&mass)?;
 
-        let k0_half = system
-            .kernel
-            .map(|(kernel, _)| square(&kernel[..n * n], n) * faer::Scale(dt) * faer::Scale(0.5));
+        let k0_half = system.k0_half();
         let effective_damping = match &k0_half {
             Some(k) => &damping + k,
             None => damping.clone(),
