@@ -346,7 +346,10 @@ fn run_group(
         done.fetch_add(1, Ordering::Relaxed);
     };
     let mut force = vec![Lanes::ZERO; n];
-    crate::simd::widest(|| force_at(&mut waves, schedule, dt, 0, &mut force));
+    crate::simd::widest(
+        #[inline(always)]
+        || force_at(&mut waves, schedule, dt, 0, &mut force),
+    );
     let (mut group, mut finite) = Group::new(shared, &force);
     let mut stats = Running::new(n_out, schedule.peaks);
     let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));

@@ -180,10 +180,20 @@ impl<'s> Group<'s> {
         &self.work[2 * self.n..3 * self.n]
     }
 
-    /// Whether each lane's displacement, velocity and acceleration are finite.
+    /// Whether each lane's displacement, velocity and acceleration are finite:
+    /// `0 w` is zero for a finite `w` and NaN otherwise, and a NaN stays in
+    /// the sums (four, for the additions' latency).
     #[inline(always)]
     fn finite(&self) -> [bool; GROUP] {
-        std::array::from_fn(|s| self.work[self.n..].iter().all(|w| w.0[s].is_finite()))
+        let mut sums = [Lanes::ZERO; 4];
+        for w in self.work[self.n..].chunks(4) {
+            for (sum, &w) in sums.iter_mut().zip(w) {
+                *sum = *sum + w * Lanes::ZERO;
+            }
+        }
+        let [a, b, c, d] = sums;
+        let sum = (a + b) + (c + d);
+        std::array::from_fn(|s| sum.0[s] == 0.0)
     }
 
     /// Advances every seed one step to `t + dt` under the external force
@@ -312,9 +322,11 @@ mod tests {
     }
 
     #[test]
-    fn every_lane_is_bitwise_a_stepper_of_its_own() {
+    fn every_lane_is_a_stepper_of_its_own() {
         // Newmark and generalized-alpha (R_{n+1} from dt K_0 / 2), the
-        // state-space memory, the convolution by FFT far lags and blocked.
+        // state-space memory, the convolution by FFT far lags and blocked;
+        // bitwise but for the state-space rotations, stepped a pass of
+        // several steps at a time (to round-off, see SeedRotations).
         // (This kernel's near-lag products, one seed's and the group's, take
         // the same faer kernel; with other shapes a convolution lane equals its
         // Stepper to round-off only, see MemoryConvolution::for_seeds.)
@@ -371,11 +383,21 @@ mod tests {
                     let f: Vec<f64> = (0..N).map(|i| force(step, s, i)).collect();
                     stepper.step(&f).unwrap();
                     for i in 0..N {
-                        assert_eq!(
-                            (group.displacement()[i].0[s], group.velocity()[i].0[s]),
-                            (stepper.displacement()[i], stepper.velocity()[i]),
+                        let got = (group.displacement()[i].0[s], group.velocity()[i].0[s]);
+                        let want = (stepper.displacement()[i], stepper.velocity()[i]);
+                        let context = format!(
                             "{scheme:?} block {memory_block} fitted {fitted} step {step} seed {s} DOF {i}"
                         );
+                        if fitted {
+                            for (got, want) in [(got.0, want.0), (got.1, want.1)] {
+                                assert!(
+                                    (got - want).abs() <= 1e-13 * (1.0 + want.abs()),
+                                    "{context}"
+                                );
+                            }
+                        } else {
+                            assert_eq!(got, want, "{context}");
+                        }
                     }
                 }
             }

@@ -5,7 +5,8 @@
 //! padded with zeros to a multiple of [`LANES`]). `y = A x` takes up to four
 //! lane arrays of rows at a time (32 rows, in registers) through all the
 //! columns in order, summing the even and the odd columns apart (two chains,
-//! half the add latency) and then together: `y_i = sum_even + sum_odd`.
+//! half the latency) by fused multiply-adds ([`Lanes::mul_add`], one rounding
+//! a term) and then together: `y_i = sum_even + sum_odd`.
 //!
 //! [`LaneMatrix::apply_across`] multiplies `W` vectors at once, lanes across
 //! the vectors (a lock-step seed group's states, [`crate::lockstep`]): each
@@ -107,28 +108,27 @@ fn rows_across<const W: usize>(
     let mut odd = [Lanes::ZERO; 4];
     let [e0, e1, e2, e3] = &mut even;
     let [o0, o1, o2, o3] = &mut odd;
-    let columns = data.chunks_exact(height);
-    let mut pairs = columns.clone().zip(columns.skip(1)).step_by(2);
-    for (xs, (a, b)) in x.chunks_exact(2).zip(&mut pairs) {
+    for (xs, pair) in x.chunks_exact(2).zip(data.chunks_exact(2 * height)) {
+        let (a, b) = pair.split_at(height);
         let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (rows(a), rows(b));
-        *e0 = *e0 + a0 * xs[0];
-        *e1 = *e1 + a1 * xs[0];
-        *e2 = *e2 + a2 * xs[0];
-        *e3 = *e3 + a3 * xs[0];
-        *o0 = *o0 + b0 * xs[1];
-        *o1 = *o1 + b1 * xs[1];
-        *o2 = *o2 + b2 * xs[1];
-        *o3 = *o3 + b3 * xs[1];
+        *e0 = a0.mul_add(xs[0], *e0);
+        *e1 = a1.mul_add(xs[0], *e1);
+        *e2 = a2.mul_add(xs[0], *e2);
+        *e3 = a3.mul_add(xs[0], *e3);
+        *o0 = b0.mul_add(xs[1], *o0);
+        *o1 = b1.mul_add(xs[1], *o1);
+        *o2 = b2.mul_add(xs[1], *o2);
+        *o3 = b3.mul_add(xs[1], *o3);
     }
     if let ([s], Some(column)) = (
         x.chunks_exact(2).remainder(),
         data.chunks_exact(height).last(),
     ) {
         let [a0, a1, a2, a3] = rows(column);
-        *e0 = *e0 + a0 * *s;
-        *e1 = *e1 + a1 * *s;
-        *e2 = *e2 + a2 * *s;
-        *e3 = *e3 + a3 * *s;
+        *e0 = a0.mul_add(*s, *e0);
+        *e1 = a1.mul_add(*s, *e1);
+        *e2 = a2.mul_add(*s, *e2);
+        *e3 = a3.mul_add(*s, *e3);
     }
     for ((y, e), o) in y.iter_mut().zip(even).zip(odd) {
         *y = e + o;
@@ -145,11 +145,11 @@ fn chunk<const W: usize>(data: &[f64], x: &[f64], y: &mut [f64]) -> usize {
     let pairs = columns.chunks_exact(2);
     let last = pairs.remainder();
     for (pair, scales) in pairs.zip(x.chunks_exact(2)) {
-        even = even + Lanes(pair[0]) * Lanes::splat(scales[0]);
-        odd = odd + Lanes(pair[1]) * Lanes::splat(scales[1]);
+        even = Lanes(pair[0]).mul_add(Lanes::splat(scales[0]), even);
+        odd = Lanes(pair[1]).mul_add(Lanes::splat(scales[1]), odd);
     }
     if let ([column], Some(&s)) = (last, x.last()) {
-        even = even + Lanes(*column) * Lanes::splat(s);
+        even = Lanes(*column).mul_add(Lanes::splat(s), even);
     }
     let sum = even + odd;
     y.copy_from_slice(&sum.0[..y.len()]);
@@ -178,7 +178,7 @@ mod tests {
                     let (mut even, mut odd) = (0.0, 0.0);
                     for k in 0..cols {
                         let s = if k % 2 == 0 { &mut even } else { &mut odd };
-                        *s += a[(i, k)] * x[k];
+                        *s = a[(i, k)].mul_add(x[k], *s);
                     }
                     assert_eq!(y[i], even + odd, "row {i} of {rows} x {cols}");
                 }

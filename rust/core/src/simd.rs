@@ -2,10 +2,11 @@
 //!
 //! The wheel is built for baseline x86-64 (SSE2); [`widest`] runs a closure
 //! compiled again with AVX-512F or AVX2 enabled when the processor has them.
-//! The loops it is used on are elementwise (no reductions across lanes, no
-//! fused multiply-add, which Rust never forms by itself; scalar work inside,
-//! such as libm's `sin_cos` or a test, is the same on every path), so every
-//! path gives bitwise the same result.
+//! The loops it is used on are elementwise (no reductions across lanes; a
+//! fused multiply-add only where asked for, [`Lanes::mul_add`], which Rust
+//! never forms by itself; scalar work inside, such as libm's `sin_cos` or a
+//! test, is the same on every path), so every path gives bitwise the same
+//! result.
 
 /// Width of [`Lanes`]: one AVX-512 vector of `f64`, two AVX2 ones, four SSE2
 /// ones.
@@ -57,6 +58,14 @@ impl<const W: usize> Lanes<W> {
         Self(std::array::from_fn(|l| self.0[l].max(other.0[l])))
     }
 
+    /// Lane-wise `self * a + b` rounded once ([`f64::mul_add`]): one FMA
+    /// instruction in a [`widest`] closure, libm's correctly rounded `fma`
+    /// elsewhere (slow without FMA hardware), the same bits on every path.
+    #[inline(always)]
+    pub(crate) fn mul_add(self, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(|l| self.0[l].mul_add(a.0[l], b.0[l])))
+    }
+
     /// Lane-wise [`f64::min`] (a NaN lane takes the other operand).
     #[inline(always)]
     pub(crate) fn min(self, other: Self) -> Self {
@@ -65,17 +74,18 @@ impl<const W: usize> Lanes<W> {
 }
 
 /// Calls `f` from a function compiled with the widest vector extension the
-/// processor has (`f` is inlined into it).
+/// processor has, with FMA (`f` is inlined into it).
 #[inline(always)]
 pub(crate) fn widest<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F, checked just above.
+        let fma = std::arch::is_x86_feature_detected!("fma");
+        if fma && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F and FMA, checked just above.
             return unsafe { with_avx512(f) };
         }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
+        if fma && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 and FMA, checked just above.
             return unsafe { with_avx2(f) };
         }
     }
@@ -83,13 +93,13 @@ pub(crate) fn widest<R>(f: impl FnOnce() -> R) -> R {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
+#[target_feature(enable = "avx512f,fma")]
 unsafe fn with_avx512<R>(f: impl FnOnce() -> R) -> R {
     f()
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn with_avx2<R>(f: impl FnOnce() -> R) -> R {
     f()
 }

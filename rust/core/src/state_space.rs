@@ -503,12 +503,182 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
     }
 }
 
+/// Steps between two passes over a group's damped rotations ([`SeedRotations`]).
+const PASS: usize = 4;
+/// A blocked rotation's coefficients: `[a11, a21, -a21, b1]`, then
+/// `c A^j` for `j = 0 .. PASS` (two each).
+const BLOCKED: usize = 4 + 2 * PASS;
+
+/// The damped rotations of a lock-step group of `W` seeds, a seed a lane,
+/// advanced [`PASS`] steps at a time. `z_n` is kept at every `PASS`-th push;
+/// a pass steps each mode through the velocities pushed since (`z <- A z + b u`
+/// in registers) and leaves each channel's `s_j = C A^j z_n`, `j < PASS`, so
+/// `p` pushes later the history is `C z_{n+p} = s_p + sum_{i=1}^{p}
+/// M_{p-i+1} u_{n+i}`, `M_k = C A^(k-1) b` the channel's Markov parameters. The
+/// states and coefficients, too many for the L1 cache, are read once a pass
+/// instead of once a step. The same algebra as the one-seed [`Groups`], to
+/// round-off (fused multiply-adds, another order); each lane its seed's
+/// arithmetic alone, in a fixed order.
+#[derive(Debug, Clone)]
+struct SeedRotations<const W: usize> {
+    /// Per channel: input, output and number of modes.
+    channels: Vec<(usize, usize, usize)>,
+    /// Per channel: `M_1 .. M_{PASS-1}`.
+    markov: Vec<[f64; PASS - 1]>,
+    /// The modes' blocked coefficients, channel after channel.
+    coefficients: Vec<[f64; BLOCKED]>,
+    /// Per mode, `z1` and `z2` at the last pass, a seed a lane.
+    first: Vec<Lanes<W>>,
+    second: Vec<Lanes<W>>,
+    /// Per channel: `s_j`, `j < PASS`.
+    sums: Vec<[Lanes<W>; PASS]>,
+    /// Each channel's input at the pushes since the last pass.
+    recent: Vec<[Lanes<W>; PASS]>,
+    /// Pushes since the last pass.
+    pending: usize,
+}
+
+impl<const W: usize> SeedRotations<W> {
+    /// From the rotations' `[a11, a21, b1, c1, c2]`, input and output.
+    fn new(modes: &[Coefficients<5>]) -> Self {
+        let channels = channels(modes);
+        let mut coefficients = Vec::new();
+        let mut markov = Vec::new();
+        for channel in &channels {
+            let mut m = [0.0; PASS - 1];
+            for &[a11, a21, b1, c1, c2] in &channel.modes {
+                let mut row = [0.0; BLOCKED];
+                row[..4].copy_from_slice(&[a11, a21, -a21, b1]);
+                // c A^j, a row vector, for j = 0 .. PASS; M_k = c A^(k-1) [b1, 0].
+                let mut d = [c1, c2];
+                for j in 0..PASS {
+                    row[4 + 2 * j..6 + 2 * j].copy_from_slice(&d);
+                    if j + 1 < PASS {
+                        m[j] += d[0] * b1;
+                    }
+                    d = [d[0] * a11 + d[1] * a21, d[1] * a11 - d[0] * a21];
+                }
+                coefficients.push(row);
+            }
+            markov.push(m);
+        }
+        let count = coefficients.len();
+        Self {
+            markov,
+            coefficients,
+            first: vec![Lanes::ZERO; count],
+            second: vec![Lanes::ZERO; count],
+            sums: vec![[Lanes::ZERO; PASS]; channels.len()],
+            recent: vec![[Lanes::ZERO; PASS]; channels.len()],
+            channels: channels
+                .iter()
+                .map(|c| (c.input, c.output, c.modes.len()))
+                .collect(),
+            pending: 0,
+        }
+    }
+
+    /// Records `v` (a seed a lane); every [`PASS`]-th push, the pass.
+    #[inline(always)]
+    fn push(&mut self, v: &[Lanes<W>]) {
+        for (recent, &(input, _, _)) in self.recent.iter_mut().zip(&self.channels) {
+            recent[self.pending] = v[input];
+        }
+        self.pending += 1;
+        if self.pending == PASS {
+            self.pass();
+            self.pending = 0;
+        }
+    }
+
+    /// Steps every mode through its channel's recent inputs and sums `s_j`,
+    /// the even and odd modes apart (two chains of additions, to keep their
+    /// latency off the loop), then together.
+    #[inline(always)]
+    fn pass(&mut self) {
+        let mut at = 0;
+        let per_channel = self.channels.iter().zip(&self.recent).zip(&mut self.sums);
+        for ((&(_, _, count), recent), sums) in per_channel {
+            let (mut even, mut odd) = ([Lanes::ZERO; PASS], [Lanes::ZERO; PASS]);
+            let (rows, first, second) = (
+                &self.coefficients[at..at + count],
+                &mut self.first[at..at + count],
+                &mut self.second[at..at + count],
+            );
+            let pairs = rows
+                .chunks_exact(2)
+                .zip(first.chunks_exact_mut(2).zip(second.chunks_exact_mut(2)));
+            for (rows, (x1, x2)) in pairs {
+                rotation_pass(&rows[0], &mut x1[0], &mut x2[0], recent, &mut even);
+                rotation_pass(&rows[1], &mut x1[1], &mut x2[1], recent, &mut odd);
+            }
+            if count % 2 == 1 {
+                let last = count - 1;
+                rotation_pass(
+                    &rows[last],
+                    &mut first[last],
+                    &mut second[last],
+                    recent,
+                    &mut even,
+                );
+            }
+            *sums = std::array::from_fn(|j| even[j] + odd[j]);
+            at += count;
+        }
+    }
+
+    /// `out[output] += C z` of each channel at the last push.
+    #[inline(always)]
+    fn add_history(&self, out: &mut [Lanes<W>]) {
+        let p = self.pending;
+        let per_channel = self.channels.iter().zip(&self.markov);
+        for ((&(_, output, _), markov), (sums, recent)) in
+            per_channel.zip(self.sums.iter().zip(&self.recent))
+        {
+            let mut h = sums[p];
+            for i in 1..=p {
+                h = Lanes::splat(markov[p - i]).mul_add(recent[i - 1], h);
+            }
+            out[output] = out[output] + h;
+        }
+    }
+}
+
+/// One damped rotation of [`SeedRotations`] through the [`PASS`] inputs `u`
+/// from its `[x1, x2]`, and `sums[j] += c A^j z` of its new state `z`.
+#[inline(always)]
+fn rotation_pass<const W: usize>(
+    row: &[f64; BLOCKED],
+    x1: &mut Lanes<W>,
+    x2: &mut Lanes<W>,
+    u: &[Lanes<W>; PASS],
+    sums: &mut [Lanes<W>; PASS],
+) {
+    let row: [Lanes<W>; BLOCKED] = std::array::from_fn(|k| {
+        // SAFETY: a read of a valid `f64` (broadcast one by one, as in
+        // `SeedGroups::push`).
+        Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) })
+    });
+    let [a11, a21, minus_a21, b1] = [row[0], row[1], row[2], row[3]];
+    let (mut z1, mut z2) = (*x1, *x2);
+    for &u in u {
+        (z1, z2) = (
+            a11.mul_add(z1, minus_a21.mul_add(z2, b1 * u)),
+            a21.mul_add(z1, a11 * z2),
+        );
+    }
+    (*x1, *x2) = (z1, z2);
+    for (j, sum) in sums.iter_mut().enumerate() {
+        *sum = *sum + row[4 + 2 * j].mul_add(z1, row[5 + 2 * j] * z2);
+    }
+}
+
 /// The state-space memory of a lock-step group of `W` seeds, a seed a lane,
 /// from rest: lane `l` is bitwise a [`StateSpaceMemory`] of seed `l` (the
 /// modes in [`SeedGroups`], the other diagonal blocks, rare, one copy a lane).
 #[derive(Debug, Clone)]
 pub(crate) struct SeedStateSpace<const W: usize> {
-    rotations: SeedGroups<5, W>,
+    rotations: SeedRotations<W>,
     general: SeedGroups<8, W>,
     /// Per lane, the blocks that are not modes, and that lane's `v` and `h`.
     blocks: Vec<Vec<Block>>,
@@ -521,7 +691,7 @@ impl<const W: usize> SeedStateSpace<W> {
         let (modes, blocks) = split(fit, n);
         let (rotations, general) = by_kind(&modes);
         let mut memory = Self {
-            rotations: SeedGroups::new(&rotations),
+            rotations: SeedRotations::new(&rotations),
             general: SeedGroups::new(&general),
             blocks: if blocks.is_empty() {
                 Vec::new()
@@ -538,7 +708,7 @@ impl<const W: usize> SeedStateSpace<W> {
     /// `z <- A z + B v`. Call it inside [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn push(&mut self, v: &[Lanes<W>]) {
-        self.rotations.push(v, rotate);
+        self.rotations.push(v);
         self.general.push(v, general);
         for (l, blocks) in self.blocks.iter_mut().enumerate() {
             for (x, v) in self.lane.iter_mut().zip(v) {
@@ -614,9 +784,12 @@ mod tests {
 mod mode_layout_tests {
     use super::*;
 
-    /// Dense reference of h = C z after z = A z + B v, for a fit built from
-    /// 1x1 / 2x2 blocks (input, output, a, b-rows).
-    fn check(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)], rotations_expected: bool) {
+    /// Dense `(a, b, c, q)` of a fit of 1x1 / 2x2 blocks (input, output, a,
+    /// b-rows) on `n` DOFs.
+    fn dense(
+        n: usize,
+        blocks: &[(usize, usize, Vec<f64>, Vec<f64>)],
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
         let q: usize = blocks
             .iter()
             .map(|(_, _, a, _)| if a.len() == 1 { 1 } else { 2 })
@@ -634,6 +807,13 @@ mod mode_layout_tests {
             }
             at += size;
         }
+        (a, b, c, q)
+    }
+
+    /// Dense reference of h = C z after z = A z + B v, for a fit built from
+    /// 1x1 / 2x2 blocks (input, output, a, b-rows).
+    fn check(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)], rotations_expected: bool) {
+        let (a, b, c, q) = dense(n, blocks);
         let fit = StateSpaceView {
             a: &a,
             b: &b,
@@ -674,6 +854,49 @@ mod mode_layout_tests {
         }
     }
 
+    /// As [`check`], for a lock-step group of 8 seeds, each lane with its own
+    /// velocities, checked after every push (every phase of the rotations' pass).
+    fn check_seeds(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)]) {
+        let (a, b, c, q) = dense(n, blocks);
+        let fit = StateSpaceView {
+            a: &a,
+            b: &b,
+            c: &c,
+            states: q,
+        };
+        let mut memory = SeedStateSpace::<8>::new(&fit, n);
+        let mut z = vec![vec![0.0; q]; 8];
+        for step in 0..61 {
+            let v: Vec<Lanes<8>> = (0..n)
+                .map(|j| {
+                    Lanes(std::array::from_fn(|s| {
+                        (0.7 * step as f64 + j as f64 + 0.3 * s as f64).sin()
+                    }))
+                })
+                .collect();
+            crate::simd::widest(|| memory.push(&v));
+            let mut got = vec![Lanes::ZERO; n];
+            crate::simd::widest(|| memory.history(&mut got));
+            for (s, z) in z.iter_mut().enumerate() {
+                *z = (0..q)
+                    .map(|r| {
+                        (0..q).map(|t| a[r * q + t] * z[t]).sum::<f64>()
+                            + (0..n).map(|j| b[r * n + j] * v[j].0[s]).sum::<f64>()
+                    })
+                    .collect();
+                for i in 0..n {
+                    let want: f64 = (0..q).map(|t| c[i * q + t] * z[t]).sum();
+                    let scale: f64 = (0..q).map(|t| (c[i * q + t] * z[t]).abs()).sum();
+                    assert!(
+                        (got[i].0[s] - want).abs() <= 1e-13 * scale.max(1e-300),
+                        "step {step} seed {s} out {i}: {} vs {want}",
+                        got[i].0[s]
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn damped_rotations_with_b2_zero_take_the_two_state_rotation_path() {
         // 2x2 damped rotations with b2 = 0 (the Groups<5> 2-state path), 11 channels.
@@ -691,11 +914,13 @@ mod mode_layout_tests {
             }
         }
         check(n, &blocks, true);
+        check_seeds(n, &blocks);
     }
 
     #[test]
     fn a_single_channel_of_one_real_mode() {
         check(1, &[(0, 0, vec![0.9], vec![1.5, 0.0])], true);
+        check_seeds(1, &[(0, 0, vec![0.9], vec![1.5, 0.0])]);
     }
 
     #[test]
@@ -742,5 +967,6 @@ mod mode_layout_tests {
             })
             .collect();
         check(n, &blocks, true);
+        check_seeds(n, &blocks);
     }
 }

@@ -4,15 +4,20 @@
 //! amplitudes. It does not depend on the motion, so it is evaluated [`AHEAD`]
 //! steps at a time: the amplitudes (`2 n_c n` numbers a seed, 24 kB for 50
 //! components on 30 DOF) are read once for [`AHEAD`] steps, whose sums stay
-//! in registers, a DOF at a time. Each DOF's sum runs
-//! over the components in order, `f += re_j cos_j - im_j sin_j` from zero, the
-//! same in every lane and every vector extension.
+//! in registers, [`DOFS`] DOFs at a time (each component's phasors read once
+//! for them). Each DOF's sum runs over the components in order,
+//! `f <- re_j cos_j + (f - im_j sin_j)` from zero by two fused multiply-adds,
+//! the same in every lane and every vector extension.
 
 use crate::campaign::Harmonics;
 use crate::simd::Lanes;
 
 /// Steps evaluated together.
 const AHEAD: usize = 4;
+/// DOFs summed together (`DOFS x AHEAD` sums, two multiply-adds deep a
+/// component: enough independent chains to keep both FMA ports busy; three,
+/// as [`SeedWaves::sum_dofs`] is written).
+const DOFS: usize = 3;
 
 /// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, lane by lane, advanced step
 /// by step by a rotation through `w_j dt` and computed afresh every
@@ -80,8 +85,8 @@ impl<const W: usize> Phasors<W> {
 /// The force of a group's harmonics at the steps `first..first + AHEAD`.
 pub(crate) struct SeedWaves<const W: usize> {
     n: usize,
-    /// DOF by DOF, component by component, the real then the imaginary part:
-    /// `[(i n_c + j) 2 + part]`.
+    /// DOF by DOF, component by component, the real part then minus the
+    /// imaginary part: `[(i n_c + j) 2 + part]`.
     amplitudes: Vec<Lanes<W>>,
     phasors: Phasors<W>,
     /// Per component, `cos(w_j t)` and `sin(w_j t)` at the block's steps.
@@ -107,7 +112,7 @@ impl<const W: usize> SeedWaves<W> {
                 omega[j].0[l] = w;
                 for i in 0..n {
                     amplitudes[(i * n_c + j) * 2].0[l] = seed.real[j * n + i];
-                    amplitudes[(i * n_c + j) * 2 + 1].0[l] = seed.imag[j * n + i];
+                    amplitudes[(i * n_c + j) * 2 + 1].0[l] = -seed.imag[j * n + i];
                 }
             }
         }
@@ -152,21 +157,58 @@ impl<const W: usize> SeedWaves<W> {
             }
         }
         let n_c = self.cos.len();
-        for i in 0..self.n {
-            let parts = &self.amplitudes[2 * n_c * i..2 * n_c * (i + 1)];
-            let mut sums = [Lanes::ZERO; AHEAD];
-            let [s0, s1, s2, s3] = &mut sums;
-            for ((parts, cos), sin) in parts.chunks_exact(2).zip(&self.cos).zip(&self.sin) {
-                let (re, im) = (parts[0], parts[1]);
-                *s0 = *s0 + (re * cos[0] - im * sin[0]);
-                *s1 = *s1 + (re * cos[1] - im * sin[1]);
-                *s2 = *s2 + (re * cos[2] - im * sin[2]);
-                *s3 = *s3 + (re * cos[3] - im * sin[3]);
-            }
-            for (k, sum) in sums.into_iter().enumerate() {
-                self.forces[k * self.n + i] = sum;
+        let mut i = 0;
+        while i < self.n {
+            if i + DOFS <= self.n {
+                self.sum_dofs::<DOFS>(i, n_c);
+                i += DOFS;
+            } else {
+                self.sum_dofs::<1>(i, n_c);
+                i += 1;
             }
         }
+    }
+
+    /// The block's forces on DOFs `first..first + D`, `D` 1 or [`DOFS`] (each
+    /// DOF's sums named apart: as an array over the DOFs they go to the stack).
+    #[inline(always)]
+    fn sum_dofs<const D: usize>(&mut self, first: usize, n_c: usize) {
+        let (cos, sin) = (&self.cos[..n_c], &self.sin[..n_c]);
+        let parts = |d: usize| {
+            let i = first + d.min(D - 1);
+            &self.amplitudes[2 * n_c * i..2 * n_c * (i + 1)]
+        };
+        let (p0, p1, p2) = (parts(0), parts(1), parts(2));
+        let mut sums = [[Lanes::ZERO; AHEAD]; 3];
+        let [s0, s1, s2] = &mut sums;
+        for (j, (cos, sin)) in cos.iter().zip(sin).enumerate() {
+            add_component(s0, p0, j, cos, sin);
+            if D == DOFS {
+                add_component(s1, p1, j, cos, sin);
+                add_component(s2, p2, j, cos, sin);
+            }
+        }
+        for (d, sums) in sums.into_iter().take(D).enumerate() {
+            for (k, sum) in sums.into_iter().enumerate() {
+                self.forces[k * self.n + first + d] = sum;
+            }
+        }
+    }
+}
+
+/// `sums[k] <- re cos[k] + (sums[k] - im sin[k])`, component `j` of `parts`
+/// (`[re, -im]` a component).
+#[inline(always)]
+fn add_component<const W: usize>(
+    sums: &mut [Lanes<W>; AHEAD],
+    parts: &[Lanes<W>],
+    j: usize,
+    cos: &[Lanes<W>; AHEAD],
+    sin: &[Lanes<W>; AHEAD],
+) {
+    let (re, minus_im) = (parts[2 * j], parts[2 * j + 1]);
+    for k in 0..AHEAD {
+        sums[k] = re.mul_add(cos[k], minus_im.mul_add(sin[k], sums[k]));
     }
 }
 
@@ -240,8 +282,9 @@ mod tests {
                     for (i, got) in got.iter().enumerate() {
                         let mut want = 0.0;
                         for j in 0..seed.omega.len() {
-                            want += seed.real[j * n + i] * phasors.cos[j].0[0]
-                                - seed.imag[j * n + i] * phasors.sin[j].0[0];
+                            let (cos, sin) = (phasors.cos[j].0[0], phasors.sin[j].0[0]);
+                            let rest = (-seed.imag[j * n + i]).mul_add(sin, want);
+                            want = seed.real[j * n + i].mul_add(cos, rest);
                         }
                         assert_eq!(got.0[l], want, "n {n} step {step} DOF {i} seed {l}");
                     }
