@@ -93,30 +93,36 @@ impl Block {
     }
 }
 
-/// Connected components of the nonzero pattern of the `q x q` matrix `a`.
+/// Connected components of the nonzero pattern of the `q x q` matrix `a`,
+/// each sorted, in order of their first state: one pass over `a` in memory
+/// order (union-find), so a fit of thousands of states splits in milliseconds.
 fn diagonal_blocks(a: &[f64], q: usize) -> Vec<Vec<usize>> {
-    let mut block = vec![usize::MAX; q];
-    let mut blocks = Vec::new();
-    for start in 0..q {
-        if block[start] != usize::MAX {
-            continue;
+    fn root(parent: &mut [usize], mut r: usize) -> usize {
+        while parent[r] != r {
+            parent[r] = parent[parent[r]];
+            r = parent[r];
         }
-        let id = blocks.len();
-        let mut members = vec![start];
-        block[start] = id;
-        let mut next = 0;
-        while next < members.len() {
-            let r = members[next];
-            next += 1;
-            for s in 0..q {
-                if block[s] == usize::MAX && (a[r * q + s] != 0.0 || a[s * q + r] != 0.0) {
-                    block[s] = id;
-                    members.push(s);
-                }
+        r
+    }
+    let mut parent: Vec<usize> = (0..q).collect();
+    for (r, row) in a.chunks_exact(q.max(1)).enumerate() {
+        for (s, &value) in row.iter().enumerate() {
+            if value != 0.0 {
+                let (x, y) = (root(&mut parent, r), root(&mut parent, s));
+                // The smaller state is the root, so a block's root is its first state.
+                parent[x.max(y)] = x.min(y);
             }
         }
-        members.sort_unstable();
-        blocks.push(members);
+    }
+    let mut index = vec![usize::MAX; q];
+    let mut blocks: Vec<Vec<usize>> = Vec::new();
+    for r in 0..q {
+        let top = root(&mut parent, r);
+        if index[top] == usize::MAX {
+            index[top] = blocks.len();
+            blocks.push(Vec::new());
+        }
+        blocks[index[top]].push(r);
     }
     blocks
 }
@@ -505,18 +511,20 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
 
 /// Steps between two passes over a group's damped rotations ([`SeedRotations`]).
 const PASS: usize = 4;
-/// A blocked rotation's coefficients: `[a11, a21, -a21, b1]`, then
-/// `c A^j` for `j = 0 .. PASS` (two each).
-const BLOCKED: usize = 4 + 2 * PASS;
+/// A blocked rotation's coefficients: `[a11, a21, -a21]`, then `b1 c A^j`
+/// for `j = 0 .. PASS` (two each).
+const BLOCKED: usize = 3 + 2 * PASS;
 
 /// The damped rotations of a lock-step group of `W` seeds, a seed a lane,
 /// advanced [`PASS`] steps at a time. `z_n` is kept at every `PASS`-th push;
 /// a pass steps each mode through the velocities pushed since (`z <- A z + b u`
 /// in registers) and leaves each channel's `s_j = C A^j z_n`, `j < PASS`, so
 /// `p` pushes later the history is `C z_{n+p} = s_p + sum_{i=1}^{p}
-/// M_{p-i+1} u_{n+i}`, `M_k = C A^(k-1) b` the channel's Markov parameters. The
-/// states and coefficients, too many for the L1 cache, are read once a pass
-/// instead of once a step. The same algebra as the one-seed [`Groups`], to
+/// M_{p-i+1} u_{n+i}`, `M_k = C A^(k-1) b` the channel's Markov parameters.
+/// Each mode's state is kept divided by its `b1` (`b1 c` its output), so the
+/// input is added as it is. The states and coefficients, too many for the L1
+/// cache, are read once a pass instead of once a step, and a mode costs 6
+/// fused multiply-adds a step. The same algebra as the one-seed [`Groups`], to
 /// round-off (fused multiply-adds, another order); each lane its seed's
 /// arithmetic alone, in a fixed order.
 #[derive(Debug, Clone)]
@@ -527,7 +535,7 @@ struct SeedRotations<const W: usize> {
     markov: Vec<[f64; PASS - 1]>,
     /// The modes' blocked coefficients, channel after channel.
     coefficients: Vec<[f64; BLOCKED]>,
-    /// Per mode, `z1` and `z2` at the last pass, a seed a lane.
+    /// Per mode, `z1 / b1` and `z2 / b1` at the last pass, a seed a lane.
     first: Vec<Lanes<W>>,
     second: Vec<Lanes<W>>,
     /// Per channel: `s_j`, `j < PASS`.
@@ -548,13 +556,13 @@ impl<const W: usize> SeedRotations<W> {
             let mut m = [0.0; PASS - 1];
             for &[a11, a21, b1, c1, c2] in &channel.modes {
                 let mut row = [0.0; BLOCKED];
-                row[..4].copy_from_slice(&[a11, a21, -a21, b1]);
-                // c A^j, a row vector, for j = 0 .. PASS; M_k = c A^(k-1) [b1, 0].
-                let mut d = [c1, c2];
+                row[..3].copy_from_slice(&[a11, a21, -a21]);
+                // b1 c A^j, a row vector, for j = 0 .. PASS; M_k = b1 c A^(k-1) [1, 0].
+                let mut d = [b1 * c1, b1 * c2];
                 for j in 0..PASS {
-                    row[4 + 2 * j..6 + 2 * j].copy_from_slice(&d);
+                    row[3 + 2 * j..5 + 2 * j].copy_from_slice(&d);
                     if j + 1 < PASS {
-                        m[j] += d[0] * b1;
+                        m[j] += d[0];
                     }
                     d = [d[0] * a11 + d[1] * a21, d[1] * a11 - d[0] * a21];
                 }
@@ -645,7 +653,7 @@ impl<const W: usize> SeedRotations<W> {
 }
 
 /// One damped rotation of [`SeedRotations`] through the [`PASS`] inputs `u`
-/// from its `[x1, x2]`, and `sums[j] += c A^j z` of its new state `z`.
+/// from its `[x1, x2]`, and `sums[j] += b1 c A^j z` of its new state `z`.
 #[inline(always)]
 fn rotation_pass<const W: usize>(
     row: &[f64; BLOCKED],
@@ -659,17 +667,17 @@ fn rotation_pass<const W: usize>(
         // `SeedGroups::push`).
         Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) })
     });
-    let [a11, a21, minus_a21, b1] = [row[0], row[1], row[2], row[3]];
+    let [a11, a21, minus_a21] = [row[0], row[1], row[2]];
     let (mut z1, mut z2) = (*x1, *x2);
     for &u in u {
         (z1, z2) = (
-            a11.mul_add(z1, minus_a21.mul_add(z2, b1 * u)),
+            a11.mul_add(z1, minus_a21.mul_add(z2, u)),
             a21.mul_add(z1, a11 * z2),
         );
     }
     (*x1, *x2) = (z1, z2);
     for (j, sum) in sums.iter_mut().enumerate() {
-        *sum = *sum + row[4 + 2 * j].mul_add(z1, row[5 + 2 * j] * z2);
+        *sum = row[3 + 2 * j].mul_add(z1, row[4 + 2 * j].mul_add(z2, *sum));
     }
 }
 
