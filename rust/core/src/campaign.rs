@@ -151,10 +151,10 @@ impl Running {
     #[inline(always)]
     fn add(&mut self, y: &[SeedLanes], active: &[bool; GROUP]) {
         self.count += 1.0;
-        let count = Lanes::splat(self.count);
+        let weight = Lanes::splat(1.0 / self.count);
         for (k, &value) in y.iter().enumerate() {
             let delta = value - self.mean[k];
-            self.mean[k] = self.mean[k] + delta / count;
+            self.mean[k] = self.mean[k] + delta * weight;
             self.m2[k] = self.m2[k] + delta * (value - self.mean[k]);
             self.max[k] = self.max[k].max(value);
             self.min[k] = self.min[k].min(value);

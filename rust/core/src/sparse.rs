@@ -17,6 +17,10 @@ pub(crate) struct SparseLanes {
     starts: Vec<usize>,
     columns: Vec<usize>,
     values: Vec<Lanes>,
+    /// Row `i`'s nonzeros `(column, value)` are `terms[row_starts[i]..row_starts[i + 1]]`,
+    /// in column order (for [`SparseLanes::add_product_across`]).
+    row_starts: Vec<usize>,
+    terms: Vec<(usize, f64)>,
 }
 
 impl SparseLanes {
@@ -29,7 +33,14 @@ impl SparseLanes {
             starts: vec![0],
             columns: Vec::new(),
             values: Vec::new(),
+            row_starts: vec![0],
+            terms: Vec::new(),
         };
+        for row in &rows {
+            let nonzeros = row.iter().enumerate().filter(|&(_, &a)| a != 0.0);
+            sparse.terms.extend(nonzeros.map(|(k, &a)| (k, a)));
+            sparse.row_starts.push(sparse.terms.len());
+        }
         for block in rows.chunks(LANES) {
             for k in 0..cols {
                 let column = Lanes(std::array::from_fn(|l| block.get(l).map_or(0.0, |r| r[k])));
@@ -75,18 +86,12 @@ impl SparseLanes {
     #[inline(always)]
     pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
         assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
-        for (b, y) in y.chunks_mut(LANES).enumerate() {
-            let range = self.starts[b]..self.starts[b + 1];
-            for (r, y) in y.iter_mut().enumerate() {
-                let mut sum = *y;
-                let terms = self.columns[range.clone()]
-                    .iter()
-                    .zip(&self.values[range.clone()]);
-                for (&k, a) in terms.filter(|(_, a)| a.0[r] != 0.0) {
-                    sum = sum + Lanes::splat(a.0[r]) * x[k];
-                }
-                *y = sum;
+        for (i, y) in y.iter_mut().enumerate() {
+            let mut sum = *y;
+            for &(k, a) in &self.terms[self.row_starts[i]..self.row_starts[i + 1]] {
+                sum = sum + Lanes::splat(a) * x[k];
             }
+            *y = sum;
         }
     }
 }
