@@ -14,8 +14,9 @@
 //!
 //! A lock-step seed group ([`crate::lockstep`]) has the same modes with lanes
 //! across its seeds instead ([`SeedStateSpace`]): a mode's coefficients are
-//! broadcast once for all the seeds' states, each lane summing its seed's
-//! channel histories in the same order, so bitwise the one-seed memory.
+//! broadcast once for all the seeds' states, and the damped rotations, nearly
+//! all of a fit, are stepped a pass of several steps at a time
+//! ([`SeedRotations`]), so a lane equals the one-seed memory to round-off.
 
 use crate::simd::{LANES, Lanes};
 
@@ -682,8 +683,9 @@ fn rotation_pass<const W: usize>(
 }
 
 /// The state-space memory of a lock-step group of `W` seeds, a seed a lane,
-/// from rest: lane `l` is bitwise a [`StateSpaceMemory`] of seed `l` (the
-/// modes in [`SeedGroups`], the other diagonal blocks, rare, one copy a lane).
+/// from rest: lane `l` is a [`StateSpaceMemory`] of seed `l`, to round-off
+/// (the damped rotations in [`SeedRotations`], the other modes bitwise in
+/// [`SeedGroups`], the other diagonal blocks, rare, one copy a lane).
 #[derive(Debug, Clone)]
 pub(crate) struct SeedStateSpace<const W: usize> {
     rotations: SeedRotations<W>,
