@@ -794,43 +794,76 @@ mod tests {
 mod mode_layout_tests {
     use super::*;
 
-    /// Dense `(a, b, c, q)` of a fit of 1x1 / 2x2 blocks (input, output, a,
-    /// b-rows) on `n` DOFs.
-    fn dense(
+    /// A dense fit of 1x1 / 2x2 blocks (input, output, a, b-rows) on `n`
+    /// DOFs, and its plain products as the reference.
+    struct Dense {
+        a: Vec<f64>,
+        b: Vec<f64>,
+        c: Vec<f64>,
+        q: usize,
         n: usize,
-        blocks: &[(usize, usize, Vec<f64>, Vec<f64>)],
-    ) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
-        let q: usize = blocks
-            .iter()
-            .map(|(_, _, a, _)| if a.len() == 1 { 1 } else { 2 })
-            .sum();
-        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
-        let mut at = 0;
-        for (k, (input, output, block, bs)) in blocks.iter().enumerate() {
-            let size = if block.len() == 1 { 1 } else { 2 };
-            for r in 0..size {
-                for s in 0..size {
-                    a[(at + r) * q + at + s] = block[r * size + s];
-                }
-                b[(at + r) * n + input] = bs[r];
-                c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
-            }
-            at += size;
-        }
-        (a, b, c, q)
     }
 
-    /// Dense reference of h = C z after z = A z + B v, for a fit built from
-    /// 1x1 / 2x2 blocks (input, output, a, b-rows).
+    impl Dense {
+        fn new(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)]) -> Self {
+            let q: usize = blocks
+                .iter()
+                .map(|(_, _, a, _)| if a.len() == 1 { 1 } else { 2 })
+                .sum();
+            let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
+            let mut at = 0;
+            for (k, (input, output, block, bs)) in blocks.iter().enumerate() {
+                let size = if block.len() == 1 { 1 } else { 2 };
+                for r in 0..size {
+                    for s in 0..size {
+                        a[(at + r) * q + at + s] = block[r * size + s];
+                    }
+                    b[(at + r) * n + input] = bs[r];
+                    c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
+                }
+                at += size;
+            }
+            Self { a, b, c, q, n }
+        }
+
+        fn view(&self) -> StateSpaceView<'_> {
+            StateSpaceView {
+                a: &self.a,
+                b: &self.b,
+                c: &self.c,
+                states: self.q,
+            }
+        }
+
+        /// `A z + B v`.
+        fn step(&self, z: &[f64], v: &[f64]) -> Vec<f64> {
+            let (q, n) = (self.q, self.n);
+            (0..q)
+                .map(|r| {
+                    (0..q).map(|t| self.a[r * q + t] * z[t]).sum::<f64>()
+                        + (0..n).map(|j| self.b[r * n + j] * v[j]).sum::<f64>()
+                })
+                .collect()
+        }
+
+        /// Asserts `got = C z` within `tolerance` of the sum of its terms' sizes.
+        fn assert_output(&self, got: &[f64], z: &[f64], tolerance: f64, context: &str) {
+            let q = self.q;
+            for (i, &got) in got.iter().enumerate() {
+                let terms = || (0..q).map(|t| self.c[i * q + t] * z[t]);
+                let (want, scale) = (terms().sum::<f64>(), terms().map(f64::abs).sum::<f64>());
+                assert!(
+                    (got - want).abs() <= tolerance * scale.max(1e-300),
+                    "{context} out {i}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    /// The one-seed memory of `blocks` against the dense reference.
     fn check(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)], rotations_expected: bool) {
-        let (a, b, c, q) = dense(n, blocks);
-        let fit = StateSpaceView {
-            a: &a,
-            b: &b,
-            c: &c,
-            states: q,
-        };
-        let mut memory = StateSpaceMemory::new(fit, &vec![0.0; n]);
+        let dense = Dense::new(n, blocks);
+        let mut memory = StateSpaceMemory::new(dense.view(), &vec![0.0; n]);
         assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
         let rot_modes: usize = memory.modes.rotations.rows.len();
         assert_eq!(
@@ -838,44 +871,28 @@ mod mode_layout_tests {
             rotations_expected,
             "rotation group rows: {rot_modes}"
         );
-        let mut z = vec![0.0; q];
+        let mut z = vec![0.0; dense.q];
         for step in 0..60 {
             let v: Vec<f64> = (0..n)
                 .map(|j| (0.7 * step as f64 + j as f64).sin())
                 .collect();
             memory.push(&v);
-            z = (0..q)
-                .map(|r| {
-                    (0..q).map(|s| a[r * q + s] * z[s]).sum::<f64>()
-                        + (0..n).map(|j| b[r * n + j] * v[j]).sum::<f64>()
-                })
-                .collect();
+            z = dense.step(&z, &v);
             let mut got = vec![0.0; n];
             memory.history(&mut got);
-            for i in 0..n {
-                let want: f64 = (0..q).map(|s| c[i * q + s] * z[s]).sum();
-                let scale: f64 = (0..q).map(|s| (c[i * q + s] * z[s]).abs()).sum();
-                assert!(
-                    (got[i] - want).abs() <= 1e-14 * scale.max(1e-300),
-                    "step {step} out {i}: {} vs {want}",
-                    got[i]
-                );
-            }
+            dense.assert_output(&got, &z, 1e-14, &format!("step {step}"));
         }
     }
 
     /// As [`check`], for a lock-step group of 8 seeds, each lane with its own
-    /// velocities, checked after every push (every phase of the rotations' pass).
+    /// velocities, checked after every push (every phase of the rotations' pass);
+    /// and the group stepped in the widest vector extension (hardware FMA) is
+    /// bitwise the group stepped without it (libm's `fma`).
     fn check_seeds(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)]) {
-        let (a, b, c, q) = dense(n, blocks);
-        let fit = StateSpaceView {
-            a: &a,
-            b: &b,
-            c: &c,
-            states: q,
-        };
-        let mut memory = SeedStateSpace::<8>::new(&fit, n);
-        let mut z = vec![vec![0.0; q]; 8];
+        let dense = Dense::new(n, blocks);
+        let mut memory = SeedStateSpace::<8>::new(&dense.view(), n);
+        let mut baseline = memory.clone();
+        let mut z = vec![vec![0.0; dense.q]; 8];
         for step in 0..61 {
             let v: Vec<Lanes<8>> = (0..n)
                 .map(|j| {
@@ -884,25 +901,23 @@ mod mode_layout_tests {
                     }))
                 })
                 .collect();
-            crate::simd::widest(|| memory.push(&v));
             let mut got = vec![Lanes::ZERO; n];
-            crate::simd::widest(|| memory.history(&mut got));
+            crate::simd::widest(
+                #[inline(always)]
+                || {
+                    memory.push(&v);
+                    memory.history(&mut got);
+                },
+            );
+            let mut plain = vec![Lanes::ZERO; n];
+            baseline.push(&v);
+            baseline.history(&mut plain);
+            assert_eq!(got, plain, "step {step}: the widest path and the baseline");
             for (s, z) in z.iter_mut().enumerate() {
-                *z = (0..q)
-                    .map(|r| {
-                        (0..q).map(|t| a[r * q + t] * z[t]).sum::<f64>()
-                            + (0..n).map(|j| b[r * n + j] * v[j].0[s]).sum::<f64>()
-                    })
-                    .collect();
-                for i in 0..n {
-                    let want: f64 = (0..q).map(|t| c[i * q + t] * z[t]).sum();
-                    let scale: f64 = (0..q).map(|t| (c[i * q + t] * z[t]).abs()).sum();
-                    assert!(
-                        (got[i].0[s] - want).abs() <= 1e-13 * scale.max(1e-300),
-                        "step {step} seed {s} out {i}: {} vs {want}",
-                        got[i].0[s]
-                    );
-                }
+                let lane: Vec<f64> = v.iter().map(|v| v.0[s]).collect();
+                *z = dense.step(z, &lane);
+                let got: Vec<f64> = got.iter().map(|g| g.0[s]).collect();
+                dense.assert_output(&got, z, 1e-13, &format!("step {step} seed {s}"));
             }
         }
     }
