@@ -54,8 +54,9 @@ impl SparseLanes {
         sparse
     }
 
-    /// `y += A x`, each `y_i` adding its row's terms in column order (the
-    /// zeros of a column kept for the others in its block add nothing).
+    /// `y += A x`, each `y_i` adding its row's terms in column order by fused
+    /// multiply-adds (the zeros of a column kept for the others in its block
+    /// add nothing).
     pub(crate) fn add_product(&self, x: &[f64], y: &mut [f64]) {
         assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
         crate::simd::widest(
@@ -67,7 +68,7 @@ impl SparseLanes {
                     let range = self.starts[b]..self.starts[b + 1];
                     let terms = self.columns[range.clone()].iter().zip(&self.values[range]);
                     for (&k, &a) in terms {
-                        sum = sum + a * Lanes::splat(x[k]);
+                        sum = a.mul_add(Lanes::splat(x[k]), sum);
                     }
                     y.copy_from_slice(&sum.0[..y.len()]);
                 }
@@ -89,7 +90,7 @@ impl SparseLanes {
         for (i, y) in y.iter_mut().enumerate() {
             let mut sum = *y;
             for &(k, a) in &self.terms[self.row_starts[i]..self.row_starts[i + 1]] {
-                sum = sum + Lanes::splat(a) * x[k];
+                sum = Lanes::splat(a).mul_add(x[k], sum);
             }
             *y = sum;
         }
@@ -121,7 +122,7 @@ mod tests {
         for i in 0..rows {
             let mut want = 1.0;
             for j in (0..cols).filter(|&j| dense[i * cols + j] != 0.0) {
-                want += dense[i * cols + j] * x[j];
+                want = dense[i * cols + j].mul_add(x[j], want);
             }
             assert_eq!(y[i], want, "row {i}");
         }

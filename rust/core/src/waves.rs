@@ -30,8 +30,10 @@ struct Phasors<const W: usize> {
     step: usize,
     cos: Vec<Lanes<W>>,
     sin: Vec<Lanes<W>>,
+    /// `cos(w_j dt)`, `sin(w_j dt)` and `-sin(w_j dt)`.
     turn_cos: Vec<Lanes<W>>,
     turn_sin: Vec<Lanes<W>>,
+    turn_minus_sin: Vec<Lanes<W>>,
 }
 
 /// `(sin, cos)` of `w * t` lane by lane.
@@ -47,7 +49,8 @@ impl<const W: usize> Phasors<W> {
     const EXACT_EVERY: usize = 256;
 
     fn new(omega: Vec<Lanes<W>>, dt: f64) -> Self {
-        let (turn_sin, turn_cos) = omega.iter().map(|&w| sin_cos(w, dt)).unzip();
+        let (turn_sin, turn_cos): (Vec<_>, _) = omega.iter().map(|&w| sin_cos(w, dt)).unzip();
+        let turn_minus_sin = turn_sin.iter().map(|s| Lanes(s.0.map(|s| -s))).collect();
         Self {
             dt,
             step: 0,
@@ -56,6 +59,7 @@ impl<const W: usize> Phasors<W> {
             omega,
             turn_cos,
             turn_sin,
+            turn_minus_sin,
         }
     }
 
@@ -74,9 +78,15 @@ impl<const W: usize> Phasors<W> {
                 (*s, *c) = sin_cos(w, t);
             }
         } else {
-            let turns = self.turn_cos.iter().zip(&self.turn_sin);
-            for ((c, s), (&tc, &ts)) in self.cos.iter_mut().zip(&mut self.sin).zip(turns) {
-                (*c, *s) = (*c * tc - *s * ts, *s * tc + *c * ts);
+            let turns = self
+                .turn_cos
+                .iter()
+                .zip(&self.turn_sin)
+                .zip(&self.turn_minus_sin);
+            for ((c, s), ((&tc, &ts), &minus_ts)) in
+                self.cos.iter_mut().zip(&mut self.sin).zip(turns)
+            {
+                (*c, *s) = (s.mul_add(minus_ts, *c * tc), c.mul_add(ts, *s * tc));
             }
         }
     }
