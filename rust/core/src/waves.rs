@@ -184,6 +184,8 @@ impl<const W: usize> SeedWaves<W> {
     #[inline(always)]
     fn sum_dofs<const D: usize>(&mut self, first: usize, n_c: usize) {
         let (cos, sin) = (&self.cos[..n_c], &self.sin[..n_c]);
+        // With D = 1 the second and third DOFs' slices are not read; they
+        // repeat the first, which keeps them in bounds.
         let parts = |d: usize| {
             let i = first + d.min(D - 1);
             &self.amplitudes[2 * n_c * i..2 * n_c * (i + 1)]
