@@ -511,23 +511,29 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
 }
 
 /// Steps between two passes over a group's damped rotations ([`SeedRotations`]).
-const PASS: usize = 4;
-/// A blocked rotation's coefficients: `[a11, a21, -a21]`, then `b1 c A^j`
-/// for `j = 0 .. PASS` (two each).
-const BLOCKED: usize = 3 + 2 * PASS;
+const PASS: usize = 8;
+/// A blocked rotation's coefficients: `A^PASS` as `[p11, p21, -p21]`, the
+/// input columns `A^m e1` for `m = 1 .. PASS` (first rows, then second rows),
+/// then `b1 c A^j` for `j = 0 .. PASS` (two each).
+const BLOCKED: usize = 3 + 2 * (PASS - 1) + 2 * PASS;
+/// Where the input columns' first rows, their second rows and the outputs start.
+const FIRST_ROWS: usize = 3;
+const SECOND_ROWS: usize = FIRST_ROWS + PASS - 1;
+const OUTPUTS: usize = SECOND_ROWS + PASS - 1;
 
 /// The damped rotations of a lock-step group of `W` seeds, a seed a lane,
 /// advanced [`PASS`] steps at a time. `z_n` is kept at every `PASS`-th push;
-/// a pass steps each mode through the velocities pushed since (`z <- A z + b u`
-/// in registers) and leaves each channel's `s_j = C A^j z_n`, `j < PASS`, so
-/// `p` pushes later the history is `C z_{n+p} = s_p + sum_{i=1}^{p}
-/// M_{p-i+1} u_{n+i}`, `M_k = C A^(k-1) b` the channel's Markov parameters.
-/// Each mode's state is kept divided by its `b1` (`b1 c` its output), so the
-/// input is added as it is. The states and coefficients, too many for the L1
-/// cache, are read once a pass instead of once a step, and a mode costs 6
-/// fused multiply-adds a step. The same algebra as the one-seed [`Groups`], to
-/// round-off (fused multiply-adds, another order); each lane its seed's
-/// arithmetic alone, in a fixed order.
+/// a pass moves each mode across the velocities pushed since in one go,
+/// `z_{n+P} = A^P z_n + sum_m A^m e1 u_{n+P-m}`, and leaves each channel's
+/// `s_j = C A^j z_{n+P}`, `j < PASS`, so `p` pushes later the history is
+/// `C z = s_p + sum_{i=1}^{p} M_{p-i+1} u_i`, `M_k = C A^(k-1) b` the
+/// channel's Markov parameters. Each mode's state is kept divided by its `b1`
+/// (`b1 c` its output), so the input enters as it is. The states and
+/// coefficients, too many for the L1 cache, are read once a pass instead of
+/// once a step, and a mode costs `4 + 2 / PASS` fused multiply-adds a step.
+/// The same algebra as the one-seed [`Groups`], to round-off (fused
+/// multiply-adds, another order); each lane its seed's arithmetic alone, in a
+/// fixed order.
 #[derive(Debug, Clone)]
 struct SeedRotations<const W: usize> {
     /// Per channel: input, output and number of modes.
@@ -547,6 +553,11 @@ struct SeedRotations<const W: usize> {
     pending: usize,
 }
 
+/// `A [x1, x2]` for the damped rotation `A = [[a11, -a21], [a21, a11]]`.
+fn turn([a11, a21]: [f64; 2], [x1, x2]: [f64; 2]) -> [f64; 2] {
+    [a11 * x1 - a21 * x2, a21 * x1 + a11 * x2]
+}
+
 impl<const W: usize> SeedRotations<W> {
     /// From the rotations' `[a11, a21, b1, c1, c2]`, input and output.
     fn new(modes: &[Coefficients<5>]) -> Self {
@@ -557,15 +568,25 @@ impl<const W: usize> SeedRotations<W> {
             let mut m = [0.0; PASS - 1];
             for &[a11, a21, b1, c1, c2] in &channel.modes {
                 let mut row = [0.0; BLOCKED];
-                row[..3].copy_from_slice(&[a11, a21, -a21]);
-                // b1 c A^j, a row vector, for j = 0 .. PASS; M_k = b1 c A^(k-1) [1, 0].
+                // A^m e1, m = 1 .. PASS (the last one the first column of A^PASS).
+                let mut column = [1.0, 0.0];
+                for m in 1..=PASS {
+                    column = turn([a11, a21], column);
+                    if m < PASS {
+                        row[FIRST_ROWS + m - 1] = column[0];
+                        row[SECOND_ROWS + m - 1] = column[1];
+                    }
+                }
+                row[..FIRST_ROWS].copy_from_slice(&[column[0], column[1], -column[1]]);
+                // b1 c A^j, a row vector (A^T applied to its transpose), for
+                // j = 0 .. PASS; M_k = b1 c A^(k-1) [1, 0].
                 let mut d = [b1 * c1, b1 * c2];
                 for j in 0..PASS {
-                    row[3 + 2 * j..5 + 2 * j].copy_from_slice(&d);
+                    row[OUTPUTS + 2 * j..OUTPUTS + 2 * j + 2].copy_from_slice(&d);
                     if j + 1 < PASS {
                         m[j] += d[0];
                     }
-                    d = [d[0] * a11 + d[1] * a21, d[1] * a11 - d[0] * a21];
+                    d = turn([a11, -a21], d);
                 }
                 coefficients.push(row);
             }
@@ -600,38 +621,23 @@ impl<const W: usize> SeedRotations<W> {
         }
     }
 
-    /// Steps every mode through its channel's recent inputs and sums `s_j`,
-    /// the even and odd modes apart (two chains of additions, to keep their
-    /// latency off the loop), then together.
+    /// Moves every mode across its channel's recent inputs and sums `s_j`
+    /// over the channel's modes in order.
     #[inline(always)]
     fn pass(&mut self) {
         let mut at = 0;
         let per_channel = self.channels.iter().zip(&self.recent).zip(&mut self.sums);
         for ((&(_, _, count), recent), sums) in per_channel {
-            let (mut even, mut odd) = ([Lanes::ZERO; PASS], [Lanes::ZERO; PASS]);
-            let (rows, first, second) = (
-                &self.coefficients[at..at + count],
-                &mut self.first[at..at + count],
-                &mut self.second[at..at + count],
-            );
-            let pairs = rows
-                .chunks_exact(2)
-                .zip(first.chunks_exact_mut(2).zip(second.chunks_exact_mut(2)));
-            for (rows, (x1, x2)) in pairs {
-                rotation_pass(&rows[0], &mut x1[0], &mut x2[0], recent, &mut even);
-                rotation_pass(&rows[1], &mut x1[1], &mut x2[1], recent, &mut odd);
+            // A copy, so the inputs stay in registers through the modes.
+            let (u, mut s) = (*recent, [Lanes::ZERO; PASS]);
+            let modes = self.coefficients[at..at + count]
+                .iter()
+                .zip(&mut self.first[at..at + count])
+                .zip(&mut self.second[at..at + count]);
+            for ((row, x1), x2) in modes {
+                rotation_pass(row, x1, x2, &u, &mut s);
             }
-            if count % 2 == 1 {
-                let last = count - 1;
-                rotation_pass(
-                    &rows[last],
-                    &mut first[last],
-                    &mut second[last],
-                    recent,
-                    &mut even,
-                );
-            }
-            *sums = std::array::from_fn(|j| even[j] + odd[j]);
+            *sums = s;
             at += count;
         }
     }
@@ -653,8 +659,9 @@ impl<const W: usize> SeedRotations<W> {
     }
 }
 
-/// One damped rotation of [`SeedRotations`] through the [`PASS`] inputs `u`
-/// from its `[x1, x2]`, and `sums[j] += b1 c A^j z` of its new state `z`.
+/// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
+/// (oldest first) from its `[x1, x2]`, and `sums[j] += b1 c A^j z` of its new
+/// state `z`.
 #[inline(always)]
 fn rotation_pass<const W: usize>(
     row: &[f64; BLOCKED],
@@ -663,22 +670,24 @@ fn rotation_pass<const W: usize>(
     u: &[Lanes<W>; PASS],
     sums: &mut [Lanes<W>; PASS],
 ) {
-    let row: [Lanes<W>; BLOCKED] = std::array::from_fn(|k| {
-        // SAFETY: a read of a valid `f64` (broadcast one by one, as in
-        // `SeedGroups::push`).
-        Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) })
-    });
-    let [a11, a21, minus_a21] = [row[0], row[1], row[2]];
-    let (mut z1, mut z2) = (*x1, *x2);
-    for &u in u {
-        (z1, z2) = (
-            a11.mul_add(z1, minus_a21.mul_add(z2, u)),
-            a21.mul_add(z1, a11 * z2),
-        );
+    // SAFETY: a read of a valid `f64` (broadcast one by one, as in
+    // `SeedGroups::push`).
+    let at = |k: usize| Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) });
+    // The inputs' part, newest first: A^0 e1 = e1, then A^m e1 u_{P-1-m}.
+    let mut z1 = u[PASS - 1];
+    let mut z2 = at(SECOND_ROWS) * u[PASS - 2];
+    for m in 1..PASS {
+        z1 = at(FIRST_ROWS + m - 1).mul_add(u[PASS - 1 - m], z1);
+        if m > 1 {
+            z2 = at(SECOND_ROWS + m - 1).mul_add(u[PASS - 1 - m], z2);
+        }
     }
+    let (p11, p21, minus_p21) = (at(0), at(1), at(2));
+    z1 = p11.mul_add(*x1, minus_p21.mul_add(*x2, z1));
+    z2 = p21.mul_add(*x1, p11.mul_add(*x2, z2));
     (*x1, *x2) = (z1, z2);
     for (j, sum) in sums.iter_mut().enumerate() {
-        *sum = row[3 + 2 * j].mul_add(z1, row[4 + 2 * j].mul_add(z2, *sum));
+        *sum = at(OUTPUTS + 2 * j).mul_add(z1, at(OUTPUTS + 2 * j + 1).mul_add(z2, *sum));
     }
 }
 
@@ -796,6 +805,7 @@ mod mode_layout_tests {
 
     /// A dense fit of 1x1 / 2x2 blocks (input, output, a, b-rows) on `n`
     /// DOFs, and its plain products as the reference.
+    #[derive(Clone)]
     struct Dense {
         a: Vec<f64>,
         b: Vec<f64>,
@@ -846,12 +856,23 @@ mod mode_layout_tests {
                 .collect()
         }
 
-        /// Asserts `got = C z` within `tolerance` of the sum of its terms' sizes.
-        fn assert_output(&self, got: &[f64], z: &[f64], tolerance: f64, context: &str) {
+        /// `|A| m + |B| |v|`, entry by entry: from `m = 0`, the bound the
+        /// state's round-off scales with (the sizes of the terms it sums).
+        fn magnitude(&self, m: &[f64], v: &[f64]) -> Vec<f64> {
+            let abs = Self {
+                a: self.a.iter().map(|a| a.abs()).collect(),
+                b: self.b.iter().map(|b| b.abs()).collect(),
+                ..self.clone()
+            };
+            abs.step(m, &v.iter().map(|v| v.abs()).collect::<Vec<_>>())
+        }
+
+        /// Asserts `got = C z` within `tolerance` of `sum_t |c_t| m_t`.
+        fn assert_output(&self, got: &[f64], z: &[f64], m: &[f64], tolerance: f64, context: &str) {
             let q = self.q;
             for (i, &got) in got.iter().enumerate() {
-                let terms = || (0..q).map(|t| self.c[i * q + t] * z[t]);
-                let (want, scale) = (terms().sum::<f64>(), terms().map(f64::abs).sum::<f64>());
+                let want = (0..q).map(|t| self.c[i * q + t] * z[t]).sum::<f64>();
+                let scale = (0..q).map(|t| self.c[i * q + t].abs() * m[t]).sum::<f64>();
                 assert!(
                     (got - want).abs() <= tolerance * scale.max(1e-300),
                     "{context} out {i}: {got} vs {want}"
@@ -880,7 +901,8 @@ mod mode_layout_tests {
             z = dense.step(&z, &v);
             let mut got = vec![0.0; n];
             memory.history(&mut got);
-            dense.assert_output(&got, &z, 1e-14, &format!("step {step}"));
+            let m: Vec<f64> = z.iter().map(|z| z.abs()).collect();
+            dense.assert_output(&got, &z, &m, 1e-14, &format!("step {step}"));
         }
     }
 
@@ -893,6 +915,7 @@ mod mode_layout_tests {
         let mut memory = SeedStateSpace::<8>::new(&dense.view(), n);
         let mut baseline = memory.clone();
         let mut z = vec![vec![0.0; dense.q]; 8];
+        let mut m = z.clone();
         for step in 0..61 {
             let v: Vec<Lanes<8>> = (0..n)
                 .map(|j| {
@@ -913,11 +936,12 @@ mod mode_layout_tests {
             baseline.push(&v);
             baseline.history(&mut plain);
             assert_eq!(got, plain, "step {step}: the widest path and the baseline");
-            for (s, z) in z.iter_mut().enumerate() {
+            for (s, (z, m)) in z.iter_mut().zip(&mut m).enumerate() {
                 let lane: Vec<f64> = v.iter().map(|v| v.0[s]).collect();
                 *z = dense.step(z, &lane);
+                *m = dense.magnitude(m, &lane);
                 let got: Vec<f64> = got.iter().map(|g| g.0[s]).collect();
-                dense.assert_output(&got, z, 1e-13, &format!("step {step} seed {s}"));
+                dense.assert_output(&got, z, m, 1e-14, &format!("step {step} seed {s}"));
             }
         }
     }

@@ -78,17 +78,41 @@ impl<const W: usize> Phasors<W> {
                 (*s, *c) = sin_cos(w, t);
             }
         } else {
-            let turns = self
-                .turn_cos
-                .iter()
-                .zip(&self.turn_sin)
-                .zip(&self.turn_minus_sin);
-            for ((c, s), ((&tc, &ts), &minus_ts)) in
-                self.cos.iter_mut().zip(&mut self.sin).zip(turns)
-            {
-                (*c, *s) = (s.mul_add(minus_ts, *c * tc), c.mul_add(ts, *s * tc));
+            for j in 0..self.cos.len() {
+                (self.cos[j], self.sin[j]) = self.turned(j, self.cos[j], self.sin[j]);
             }
         }
+    }
+
+    /// `(cos, sin)` of component `j` turned through one step.
+    #[inline(always)]
+    fn turned(&self, j: usize, cos: Lanes<W>, sin: Lanes<W>) -> (Lanes<W>, Lanes<W>) {
+        let (tc, ts, minus_ts) = (self.turn_cos[j], self.turn_sin[j], self.turn_minus_sin[j]);
+        (sin.mul_add(minus_ts, cos * tc), cos.mul_add(ts, sin * tc))
+    }
+
+    /// Whether the [`AHEAD`] steps from `first` all follow by a rotation.
+    fn turns_through(&self, first: usize) -> bool {
+        first == self.step + 1
+            && (first..first + AHEAD).all(|step| !step.is_multiple_of(Self::EXACT_EVERY))
+    }
+
+    /// The next [`AHEAD`] steps (see [`Phasors::turns_through`]) into
+    /// `cos[j][k]`, `sin[j][k]`: the same rotations as [`Phasors::advance_to`]
+    /// step by step, a component at a time (in one pass over the components;
+    /// a loop over them per step is vectorised by LLVM across the components,
+    /// in gathers and scatters).
+    #[inline(always)]
+    fn turn_into(&mut self, cos: &mut [[Lanes<W>; AHEAD]], sin: &mut [[Lanes<W>; AHEAD]]) {
+        for (j, (block_cos, block_sin)) in cos.iter_mut().zip(sin.iter_mut()).enumerate() {
+            let (mut c, mut s) = (self.cos[j], self.sin[j]);
+            for k in 0..AHEAD {
+                (c, s) = self.turned(j, c, s);
+                (block_cos[k], block_sin[k]) = (c, s);
+            }
+            (self.cos[j], self.sin[j]) = (c, s);
+        }
+        self.step += AHEAD;
     }
 }
 
@@ -159,11 +183,15 @@ impl<const W: usize> SeedWaves<W> {
     #[inline(always)]
     fn evaluate(&mut self, first: usize) {
         self.first = Some(first);
-        for k in 0..AHEAD {
-            self.phasors.advance_to(first + k);
-            let now = self.phasors.cos.iter().zip(&self.phasors.sin);
-            for ((c, s), (&cos, &sin)) in self.cos.iter_mut().zip(&mut self.sin).zip(now) {
-                (c[k], s[k]) = (cos, sin);
+        if self.phasors.turns_through(first) {
+            self.phasors.turn_into(&mut self.cos, &mut self.sin);
+        } else {
+            for k in 0..AHEAD {
+                self.phasors.advance_to(first + k);
+                let now = self.phasors.cos.iter().zip(&self.phasors.sin);
+                for ((c, s), (&cos, &sin)) in self.cos.iter_mut().zip(&mut self.sin).zip(now) {
+                    (c[k], s[k]) = (cos, sin);
+                }
             }
         }
         let n_c = self.cos.len();
