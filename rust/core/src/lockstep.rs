@@ -19,7 +19,7 @@ use crate::error::Result;
 use crate::memory::{Evaluation, MemoryConvolution};
 use crate::model::Model;
 use crate::scheme::Scheme;
-use crate::simd::{LANES, Lanes};
+use crate::simd::{LANES, Lanes, flat, flat_mut};
 use crate::state_space::SeedStateSpace;
 use crate::stepper::Iteration;
 
@@ -210,28 +210,27 @@ impl<'s> Group<'s> {
             gamma,
             ..
         } = self.scheme;
-        let splat = Lanes::splat;
-        let (keep, alpha_f) = (splat(1.0 - alpha_f), splat(alpha_f));
+        let keep = 1.0 - alpha_f;
         match &mut self.memory {
             Some(memory) => memory.history(&mut self.history),
             None => self.history.fill(Lanes::ZERO),
         }
-        let (f_next, history) = (&f_next[..n], &self.history[..n]);
-        let (force, memory_force) = (&self.force[..n], &self.memory_force[..n]);
-        for (i, f) in self.work[..n].iter_mut().enumerate() {
-            *f = keep * (f_next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
+        // Elementwise loops over the lanes `flat`.
+        let (next, history) = (flat(&f_next[..n]), flat(&self.history[..n]));
+        let (force, memory_force) = (flat(&self.force[..n]), flat(&self.memory_force[..n]));
+        for (i, f) in flat_mut(&mut self.work[..n]).iter_mut().enumerate() {
+            *f = keep * (next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
         }
         self.shared
             .gain
             .apply_across(&self.work, &mut self.acceleration);
-        let dt = self.dt;
-        let (dt, dt2, gamma_old) = (splat(dt), splat(dt * dt), splat(1.0 - gamma));
-        let (beta_old, beta, gamma) = (splat(0.5 - beta), splat(beta), splat(gamma));
+        let (dt, dt2, gamma_old, beta_old) = (self.dt, self.dt * self.dt, 1.0 - gamma, 0.5 - beta);
         let (x, rest) = self.work[n..].split_at_mut(n);
         let (v, a) = rest.split_at_mut(n);
-        for (i, &a_new) in self.acceleration[..n].iter().enumerate() {
-            x[i] = x[i] + (dt * v[i] + dt2 * (beta_old * a[i] + beta * a_new));
-            v[i] = v[i] + dt * (gamma_old * a[i] + gamma * a_new);
+        let (x, v, a) = (flat_mut(x), flat_mut(v), flat_mut(a));
+        for (i, &a_new) in flat(&self.acceleration[..n]).iter().enumerate() {
+            x[i] += dt * v[i] + dt2 * (beta_old * a[i] + beta * a_new);
+            v[i] += dt * (gamma_old * a[i] + gamma * a_new);
             a[i] = a_new;
         }
         let finite = self.finite();

@@ -73,6 +73,35 @@ impl<const W: usize> Lanes<W> {
     }
 }
 
+/// `lanes` as one slice of `f64`, the lane arrays end to end. An elementwise
+/// loop over it is vectorised in plain loads and stores; over the lane arrays
+/// themselves, LLVM may vectorise it across them, in gathers and scatters.
+#[inline(always)]
+pub(crate) fn flat<const W: usize>(lanes: &[Lanes<W>]) -> &[f64] {
+    const {
+        assert!(
+            W.is_multiple_of(8),
+            "no padding: the size 8 W a multiple of the alignment"
+        )
+    };
+    // SAFETY: `Lanes<W>` is `repr(C)` around `[f64; W]`, with no padding
+    // when `8 W` is a multiple of its alignment, 64.
+    unsafe { std::slice::from_raw_parts(lanes.as_ptr().cast(), lanes.len() * W) }
+}
+
+/// [`flat`], mutable.
+#[inline(always)]
+pub(crate) fn flat_mut<const W: usize>(lanes: &mut [Lanes<W>]) -> &mut [f64] {
+    const {
+        assert!(
+            W.is_multiple_of(8),
+            "no padding: the size 8 W a multiple of the alignment"
+        )
+    };
+    // SAFETY: as in `flat`.
+    unsafe { std::slice::from_raw_parts_mut(lanes.as_mut_ptr().cast(), lanes.len() * W) }
+}
+
 /// Calls `f` from a function compiled with the widest vector extension the
 /// processor has, with FMA (`f` is inlined into it).
 #[inline(always)]

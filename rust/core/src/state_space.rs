@@ -645,7 +645,24 @@ impl<const W: usize> SeedRotations<W> {
     /// `out[output] += C z` of each channel at the last push.
     #[inline(always)]
     fn add_history(&self, out: &mut [Lanes<W>]) {
-        let p = self.pending;
+        const { assert!(PASS == 8, "one arm a phase of the pass") };
+        match self.pending {
+            0 => self.add_history_after::<0>(out),
+            1 => self.add_history_after::<1>(out),
+            2 => self.add_history_after::<2>(out),
+            3 => self.add_history_after::<3>(out),
+            4 => self.add_history_after::<4>(out),
+            5 => self.add_history_after::<5>(out),
+            6 => self.add_history_after::<6>(out),
+            _ => self.add_history_after::<7>(out),
+        }
+    }
+
+    /// [`SeedRotations::add_history`] `p` pushes after a pass (the Markov
+    /// terms' loop of a known length).
+    #[inline(always)]
+    fn add_history_after<const P: usize>(&self, out: &mut [Lanes<W>]) {
+        let p = P;
         let per_channel = self.channels.iter().zip(&self.markov);
         for ((&(_, output, _), markov), (sums, recent)) in
             per_channel.zip(self.sums.iter().zip(&self.recent))
