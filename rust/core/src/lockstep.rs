@@ -126,10 +126,10 @@ impl<'m> Shared<'m> {
 pub(crate) struct Group<'s> {
     shared: &'s Iteration,
     n: usize,
-    dt: f64,
     scheme: Scheme,
-    /// `[forces; x; v; a]` as in [`crate::stepper::Stepper`].
-    work: Vec<SeedLanes>,
+    /// `[x; v; a]` and the gain's input, as in [`crate::stepper::Stepper`].
+    state: Vec<SeedLanes>,
+    input: Vec<SeedLanes>,
     memory: Option<SeedRadiation>,
     /// Memory force `R_n` and external force `F_n` at the current step.
     memory_force: Vec<SeedLanes>,
@@ -152,14 +152,14 @@ impl<'s> Group<'s> {
                 a.0[s] = value;
             }
         }
-        let mut work = vec![Lanes::ZERO; 3 * n];
-        work.extend_from_slice(&acceleration);
+        let mut state = vec![Lanes::ZERO; 2 * n];
+        state.extend_from_slice(&acceleration);
         let group = Self {
             shared: &shared.iteration,
             n,
-            dt: shared.model.dt,
             scheme: shared.model.scheme,
-            work,
+            state,
+            input: vec![Lanes::ZERO; shared.iteration.gain.cols()],
             memory: shared.memory.clone(),
             memory_force: vec![Lanes::ZERO; n],
             force: f0.to_vec(),
@@ -172,12 +172,12 @@ impl<'s> Group<'s> {
 
     /// Displacement at the current step (m, rad), a seed a lane.
     pub(crate) fn displacement(&self) -> &[SeedLanes] {
-        &self.work[self.n..2 * self.n]
+        &self.state[..self.n]
     }
 
     /// Velocity at the current step (m/s, rad/s), a seed a lane.
     pub(crate) fn velocity(&self) -> &[SeedLanes] {
-        &self.work[2 * self.n..3 * self.n]
+        &self.state[self.n..2 * self.n]
     }
 
     /// Whether each lane's displacement, velocity and acceleration are finite:
@@ -186,7 +186,7 @@ impl<'s> Group<'s> {
     #[inline(always)]
     fn finite(&self) -> [bool; GROUP] {
         let mut sums = [Lanes::ZERO; 4];
-        for w in self.work[self.n..].chunks(4) {
+        for w in self.state.chunks(4) {
             for (sum, &w) in sums.iter_mut().zip(w) {
                 *sum = *sum + w * Lanes::ZERO;
             }
@@ -204,12 +204,7 @@ impl<'s> Group<'s> {
     #[inline(always)]
     pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
         let n = self.n;
-        let Scheme {
-            alpha_f,
-            beta,
-            gamma,
-            ..
-        } = self.scheme;
+        let alpha_f = self.scheme.alpha_f;
         let keep = 1.0 - alpha_f;
         match &mut self.memory {
             Some(memory) => memory.history(&mut self.history),
@@ -218,31 +213,29 @@ impl<'s> Group<'s> {
         // Elementwise loops over the lanes `flat`.
         let (next, history) = (flat(&f_next[..n]), flat(&self.history[..n]));
         let (force, memory_force) = (flat(&self.force[..n]), flat(&self.memory_force[..n]));
-        for (i, f) in flat_mut(&mut self.work[..n]).iter_mut().enumerate() {
+        for (i, f) in flat_mut(&mut self.input[..n]).iter_mut().enumerate() {
             *f = keep * (next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
         }
+        let update = self.shared.update;
+        update.gain_input(flat(&self.state), flat_mut(&mut self.input));
         self.shared
             .gain
-            .apply_across(&self.work, &mut self.acceleration);
-        let (dt, dt2, gamma_old, beta_old) = (self.dt, self.dt * self.dt, 1.0 - gamma, 0.5 - beta);
-        let (x, rest) = self.work[n..].split_at_mut(n);
-        let (v, a) = rest.split_at_mut(n);
-        let (x, v, a) = (flat_mut(x), flat_mut(v), flat_mut(a));
-        for (i, &a_new) in flat(&self.acceleration[..n]).iter().enumerate() {
-            x[i] += dt * v[i] + dt2 * (beta_old * a[i] + beta * a_new);
-            v[i] += dt * (gamma_old * a[i] + gamma * a_new);
-            a[i] = a_new;
-        }
+            .apply_across(&self.input, &mut self.acceleration);
+        update.advance(
+            flat_mut(&mut self.state),
+            flat(&self.input),
+            flat(&self.acceleration),
+        );
         let finite = self.finite();
         if let Some(k0_half) = &self.shared.k0_half {
             // R_{n+1} = dt K_0 v_{n+1} / 2 + history
-            k0_half.apply_across(&self.work[2 * n..3 * n], &mut self.memory_force);
+            k0_half.apply_across(&self.state[n..2 * n], &mut self.memory_force);
             for (r, &h) in self.memory_force.iter_mut().zip(&self.history) {
                 *r = *r + h;
             }
         }
         if let Some(memory) = &mut self.memory {
-            memory.push(&self.work[2 * n..3 * n]);
+            memory.push(&self.state[n..2 * n]);
         }
         self.force.copy_from_slice(f_next);
         finite

@@ -45,6 +45,11 @@ impl LaneMatrix {
         Self { rows, cols, data }
     }
 
+    /// Number of columns.
+    pub(crate) fn cols(&self) -> usize {
+        self.cols
+    }
+
     /// `y = A x` (`x` of `cols`, `y` of `rows` entries).
     pub(crate) fn apply(&self, x: &[f64], y: &mut [f64]) {
         assert_eq!(x.len(), self.cols, "x has one entry a column");

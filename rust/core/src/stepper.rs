@@ -14,7 +14,9 @@
 //! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | P | Q] [x; v; a]` is one `n x 4n`
 //! matrix-vector product a step, besides the memory history (a pair of
 //! triangular solves on a 30-DOF system cost more than the whole product).
-//! Nothing is allocated per step.
+//! Newmark's method (`alpha_m = alpha_f = 0`) takes it in predictor form,
+//! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | B_e] [x~; v~]`, `n x 3n`
+//! (see [`Update`]). Nothing is allocated per step.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{Llt, PartialPivLu, Solve};
@@ -80,11 +82,13 @@ pub struct Stepper {
     n: usize,
     dt: f64,
     scheme: Scheme,
-    /// `[forces; x; v; a]`: the next step's force terms, then displacement,
-    /// velocity and acceleration at the current step.
-    work: Vec<f64>,
-    /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`: `a_{n+1} = gain work`.
+    /// `[x; v; a]`: displacement, velocity and acceleration at the current step.
+    state: Vec<f64>,
+    /// The gain's input: the next step's force terms, then [`Update::gain_input`].
+    input: Vec<f64>,
+    /// `a_{n+1} = gain input` ([`Iteration::gain`]).
     gain: LaneMatrix,
+    update: Update,
     memory: Option<Radiation>,
     /// `dt K_0 / 2`, needed to form `R_{n+1}` when `alpha_f != 0`.
     k0_half: Option<LaneMatrix>,
@@ -105,8 +109,11 @@ pub(crate) fn square(data: &[f64], n: usize) -> Mat<f64> {
 /// scheme only: shared by a run ([`Stepper`]) and by the seed groups of a
 /// campaign ([`crate::lockstep`]).
 pub(crate) struct Iteration {
-    /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`: `a_{n+1} = gain work`.
+    /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`, or in predictor form
+    /// `[S^{-1} | -S^{-1} [C | B_e]]`, `n x 3n`: `a_{n+1} = gain input`
+    /// (`input` the forces, then [`Update::gain_input`]).
     pub(crate) gain: LaneMatrix,
+    pub(crate) update: Update,
     /// `dt K_0 / 2` when `alpha_f != 0`, to form `R_{n+1}`.
     pub(crate) k0_half: Option<LaneMatrix>,
     mass: Llt<f64>,
@@ -116,8 +123,19 @@ pub(crate) struct Iteration {
 
 impl Iteration {
     /// Factorises the iteration matrix of `system` (its mass must be symmetric
-    /// positive definite, the matrix not singular).
+    /// positive definite, the matrix not singular); the gain in predictor form
+    /// when the scheme is Newmark's ([`Update`]).
     pub(crate) fn new(system: &System<'_>, scheme: Scheme) -> Result<Self> {
+        Self::with_form(
+            system,
+            scheme,
+            scheme.alpha_m == 0.0 && scheme.alpha_f == 0.0,
+        )
+    }
+
+    /// As [`Iteration::new`], in predictor form if `predictor` (which needs
+    /// `alpha_m = alpha_f = 0`).
+    fn with_form(system: &System<'_>, scheme: Scheme, predictor: bool) -> Result<Self> {
         let (n, dt) = (system.n, system.dt);
         let mass = square(system.mass, n);
         let damping = square(system.damping, n);
@@ -152,24 +170,38 @@ impl Iteration {
         let on_acceleration = &effective_damping * faer::Scale(keep * dt * (1.0 - gamma))
             + &stiffness * faer::Scale(keep * dt * dt * (0.5 - beta))
             + &mass * faer::Scale(alpha_m);
-        let mut known = Mat::zeros(n, 3 * n);
-        known.subcols_mut(0, n).copy_from(&stiffness);
-        known.subcols_mut(n, n).copy_from(&on_velocity);
-        known.subcols_mut(2 * n, n).copy_from(&on_acceleration);
+        assert!(!predictor || (alpha_m == 0.0 && alpha_f == 0.0));
+        let update = Update {
+            dt,
+            beta,
+            gamma,
+            predictor,
+        };
+        let known: Vec<&Mat<f64>> = if update.predictor {
+            vec![&stiffness, &effective_damping]
+        } else {
+            vec![&stiffness, &on_velocity, &on_acceleration]
+        };
+        let terms = known.len() * n;
+        let mut applied = Mat::zeros(n, terms);
+        for (k, m) in known.into_iter().enumerate() {
+            applied.subcols_mut(k * n, n).copy_from(m);
+        }
 
         let inverse = lu.solve(Mat::<f64>::identity(n, n));
-        let mut gain = Mat::zeros(n, 4 * n);
+        let mut gain = Mat::zeros(n, n + terms);
         gain.subcols_mut(0, n).copy_from(&inverse);
         matmul(
-            gain.subcols_mut(n, 3 * n),
+            gain.subcols_mut(n, terms),
             Accum::Replace,
             &inverse,
-            &known,
+            &applied,
             -1.0,
             Par::Seq,
         );
         Ok(Self {
             gain: LaneMatrix::new(gain.as_ref()),
+            update,
             k0_half: k0_half
                 .filter(|_| alpha_f != 0.0)
                 .map(|k| LaneMatrix::new(k.as_ref())),
@@ -206,19 +238,20 @@ impl Stepper {
         let (n, dt) = (system.n, system.dt);
         let iteration = Iteration::new(system, scheme)?;
         let memory = system.radiation(v0);
-        let mut work = vec![0.0; n];
-        work.extend_from_slice(x0);
-        work.extend_from_slice(v0);
-        work.extend(iteration.initial_acceleration(x0, v0, f0));
-        if !work.iter().all(|s| s.is_finite()) {
+        let mut state = x0.to_vec();
+        state.extend_from_slice(v0);
+        state.extend(iteration.initial_acceleration(x0, v0, f0));
+        if !state.iter().all(|s| s.is_finite()) {
             return Err(Error::Diverged { step: 0, time: 0.0 });
         }
         Ok(Self {
             n,
             dt,
             scheme,
-            work,
+            state,
+            input: vec![0.0; iteration.gain.cols()],
             gain: iteration.gain,
+            update: iteration.update,
             memory,
             k0_half: iteration.k0_half,
             memory_force: vec![0.0; n],
@@ -236,28 +269,23 @@ impl Stepper {
 
     /// Displacement at the current step.
     pub fn displacement(&self) -> &[f64] {
-        &self.work[self.n..2 * self.n]
+        &self.state[..self.n]
     }
 
     /// Velocity at the current step.
     pub fn velocity(&self) -> &[f64] {
-        &self.work[2 * self.n..3 * self.n]
+        &self.state[self.n..2 * self.n]
     }
 
     /// Acceleration at the current step.
     pub fn acceleration(&self) -> &[f64] {
-        &self.work[3 * self.n..]
+        &self.state[2 * self.n..]
     }
 
     /// Advances one step to `t + dt` under the external force `f_next` at `t + dt`.
     pub fn step(&mut self, f_next: &[f64]) -> Result<()> {
         let n = self.n;
-        let Scheme {
-            alpha_f,
-            beta,
-            gamma,
-            ..
-        } = self.scheme;
+        let alpha_f = self.scheme.alpha_f;
         let keep = 1.0 - alpha_f;
         match &mut self.memory {
             Some(memory) => memory.history(&mut self.history),
@@ -269,18 +297,14 @@ impl Stepper {
             || {
                 let (f_next, history) = (&f_next[..n], &self.history[..n]);
                 let (force, memory_force) = (&self.force[..n], &self.memory_force[..n]);
-                for (i, f) in self.work[..n].iter_mut().enumerate() {
+                for (i, f) in self.input[..n].iter_mut().enumerate() {
                     *f = keep * (f_next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
                 }
-                self.gain.apply(&self.work, &mut self.acceleration);
-                let (x, rest) = self.work[n..].split_at_mut(n);
-                let (v, a) = rest.split_at_mut(n);
-                for (i, &a_new) in self.acceleration[..n].iter().enumerate() {
-                    x[i] += dt * v[i] + dt * dt * ((0.5 - beta) * a[i] + beta * a_new);
-                    v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new);
-                    a[i] = a_new;
-                }
-                self.work[n..].iter().fold(true, |ok, s| ok & s.is_finite())
+                self.update.gain_input(&self.state, &mut self.input);
+                self.gain.apply(&self.input, &mut self.acceleration);
+                self.update
+                    .advance(&mut self.state, &self.input, &self.acceleration);
+                self.state.iter().fold(true, |ok, s| ok & s.is_finite())
             },
         );
         self.step += 1;
@@ -292,16 +316,79 @@ impl Stepper {
         }
         if let Some(k0_half) = &self.k0_half {
             // R_{n+1} = dt K_0 v_{n+1} / 2 + history
-            k0_half.apply(&self.work[2 * n..3 * n], &mut self.memory_force);
+            k0_half.apply(&self.state[n..2 * n], &mut self.memory_force);
             for (r, h) in self.memory_force.iter_mut().zip(&self.history) {
                 *r += h;
             }
         }
         if let Some(memory) = &mut self.memory {
-            memory.push(&self.work[2 * n..3 * n]);
+            memory.push(&self.state[n..2 * n]);
         }
         self.force.copy_from_slice(f_next);
         Ok(())
+    }
+}
+
+/// Newmark's update of the state `[x; v; a]` from the new acceleration, and
+/// what the gain multiplies besides the forces. With `alpha_m = alpha_f = 0`,
+/// Newmark's predictors `x~ = x + dt v + dt^2 (1/2 - beta) a` and
+/// `v~ = v + dt (1 - gamma) a`: then `S a_{n+1} = forces - C x~ - B_e v~`
+/// (the gain `n x 3n`), `x_{n+1} = x~ + beta dt^2 a_{n+1}` and
+/// `v_{n+1} = v~ + gamma dt a_{n+1}`. Otherwise `[x; v; a]` itself (`n x 4n`).
+/// Elementwise over slices of `m` values: a run's DOFs, or a lock-step
+/// group's lanes end to end ([`crate::simd::flat`]), in the same order.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Update {
+    dt: f64,
+    beta: f64,
+    gamma: f64,
+    predictor: bool,
+}
+
+impl Update {
+    /// `input[m..]` from `state = [x; v; a]` (`3 m` values; `input[..m]` are
+    /// the force terms).
+    #[inline(always)]
+    pub(crate) fn gain_input(&self, state: &[f64], input: &mut [f64]) {
+        let m = state.len() / 3;
+        let (x, rest) = state.split_at(m);
+        let (v, a) = rest.split_at(m);
+        if self.predictor {
+            let dt = self.dt;
+            let (on_a, on_a_v) = (dt * dt * (0.5 - self.beta), dt * (1.0 - self.gamma));
+            let (x_p, v_p) = input[m..].split_at_mut(m);
+            for (i, (x_p, v_p)) in x_p.iter_mut().zip(v_p).enumerate() {
+                *x_p = x[i] + (dt * v[i] + on_a * a[i]);
+                *v_p = v[i] + on_a_v * a[i];
+            }
+        } else {
+            input[m..].copy_from_slice(state);
+        }
+    }
+
+    /// `state = [x; v; a]` at the next step from the gain's `input` and the
+    /// new acceleration `a_new` (`m` values).
+    #[inline(always)]
+    pub(crate) fn advance(&self, state: &mut [f64], input: &[f64], a_new: &[f64]) {
+        let (m, dt) = (a_new.len(), self.dt);
+        let (x, rest) = state.split_at_mut(m);
+        let (v, a) = rest.split_at_mut(m);
+        if self.predictor {
+            let (x_p, v_p) = input[m..].split_at(m);
+            let (on_x, on_v) = (dt * dt * self.beta, dt * self.gamma);
+            for (i, &a_new) in a_new.iter().enumerate() {
+                x[i] = x_p[i] + on_x * a_new;
+                v[i] = v_p[i] + on_v * a_new;
+                a[i] = a_new;
+            }
+        } else {
+            let (beta, gamma) = (self.beta, self.gamma);
+            for (i, &a_new) in a_new.iter().enumerate() {
+                x[i] += dt * v[i] + dt * dt * ((0.5 - beta) * a[i] + beta * a_new);
+                v[i] += dt * ((1.0 - gamma) * a[i] + gamma * a_new);
+                a[i] = a_new;
+            }
+        }
     }
 }
 
@@ -349,4 +436,71 @@ fn check_pivots(lu: &PartialPivLu<f64>, scale: f64) -> Result<()> {
         return Err(Error::SingularEffectiveMatrix { pivot, scale });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3-DOF system with coupled mass, damping, stiffness and memory.
+    fn system_data() -> [Vec<f64>; 4] {
+        let mass = vec![4.0, 0.5, 0.0, 0.5, 3.0, 0.2, 0.0, 0.2, 2.0];
+        let damping = vec![0.3, -0.1, 0.0, -0.1, 0.2, 0.0, 0.0, 0.0, 0.1];
+        let stiffness = vec![9.0, -4.0, 0.0, -4.0, 8.0, -4.0, 0.0, -4.0, 4.0];
+        let kernel = vec![0.8, 0.1, 0.0, 0.1, 0.6, 0.05, 0.0, 0.05, 0.4];
+        [mass, damping, stiffness, kernel]
+    }
+
+    #[test]
+    fn newmarks_predictor_form_is_the_general_form_to_round_off() {
+        let [mass, damping, stiffness, kernel] = system_data();
+        let system = System {
+            n: 3,
+            mass: &mass,
+            damping: &damping,
+            stiffness: &stiffness,
+            kernel: Some((&kernel, 1)),
+            memory_block: 0,
+            state_space: None,
+            dt: 0.05,
+        };
+        for scheme in [Scheme::newmark(0.25, 0.5), Scheme::newmark(1.0 / 6.0, 0.5)] {
+            let scheme = scheme.unwrap();
+            let predictor = Iteration::new(&system, scheme).unwrap();
+            let general = Iteration::with_form(&system, scheme, false).unwrap();
+            assert_eq!((predictor.gain.cols(), general.gain.cols()), (9, 12));
+            let state = vec![0.3, -0.2, 0.1, 1.5, -0.7, 0.4, -2.0, 3.0, 0.5];
+            let forces = [10.0, -4.0, 2.5];
+            let mut next = Vec::new();
+            for iteration in [&predictor, &general] {
+                let mut input = forces.to_vec();
+                input.resize(iteration.gain.cols(), 0.0);
+                iteration.update.gain_input(&state, &mut input);
+                let mut a_new = vec![0.0; 3];
+                iteration.gain.apply(&input, &mut a_new);
+                let mut advanced = state.clone();
+                iteration.update.advance(&mut advanced, &input, &a_new);
+                next.push(advanced);
+            }
+            for (p, g) in next[0].iter().zip(&next[1]) {
+                assert!((p - g).abs() <= 1e-13 * g.abs().max(1.0), "{p} vs {g}");
+            }
+            // And the new acceleration solves the scheme's equation.
+            let (m, c, k) = (square(&mass, 3), square(&damping, 3), square(&stiffness, 3));
+            let k0_half = system.k0_half().unwrap();
+            let column = |v: &[f64]| Mat::from_fn(3, 1, |i, _| v[i]);
+            let (x, v, a) = (
+                column(&next[0][..3]),
+                column(&next[0][3..6]),
+                column(&next[0][6..]),
+            );
+            let residual = &m * &a + (&c + &k0_half) * &v + &k * &x - column(&forces);
+            let scale = 10.0;
+            for i in 0..3 {
+                assert!(residual[(i, 0)].abs() < 1e-12 * scale, "{:?}", residual);
+            }
+        }
+        let alpha = Iteration::new(&system, Scheme::generalized_alpha(0.8).unwrap()).unwrap();
+        assert_eq!(alpha.gain.cols(), 12, "generalized-alpha keeps [x; v; a]");
+    }
 }
