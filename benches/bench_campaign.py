@@ -21,7 +21,7 @@ inert seeds, at the cost of the 8);
 and the fast exact campaign of the paper's case with its impact, whose seeds
 give both cases (waves, waves+impact) from one run by superposition.
 
-    python benches/bench_campaign.py [--measure 600] [--seeds 16]
+    python benches/bench_campaign.py [--measure 3600] [--seeds 16] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -60,25 +60,25 @@ def campaign_rate(
 ) -> float:
     """Seconds per step per seed of the Rust campaign once the memory is full:
     the best of ``repeats`` full runs minus the best of as many runs of 1,300
-    steps (set-up and start-up), over the steps in between."""
+    steps (set-up and start-up), taken in turns (so a slow spell of the host
+    falls on both), over the steps in between."""
     arguments = campaign.arguments(list(range(seeds)))
     schedule = dict(campaign.schedule(), discard=0)
 
-    def best(n_steps: int) -> float:
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            _core.run_campaign(
-                **{**schedule, "n_steps": n_steps},
-                **arguments,
-                threads=threads,
-                **options,
-            )
-            times.append(time.perf_counter() - start)
-        return min(times)
+    def seconds(n_steps: int) -> float:
+        start = time.perf_counter()
+        _core.run_campaign(
+            **{**schedule, "n_steps": n_steps},
+            **arguments,
+            threads=threads,
+            **options,
+        )
+        return time.perf_counter() - start
 
     short = 1300
-    return (best(campaign.n_steps) - best(short)) / (seeds * (campaign.n_steps - short))
+    pairs = [(seconds(short), seconds(campaign.n_steps)) for _ in range(repeats)]
+    best_short, best_long = (min(times) for times in zip(*pairs, strict=True))
+    return (best_long - best_short) / (seeds * (campaign.n_steps - short))
 
 
 def reference_rate(scenario: Scenario, duration: float) -> float:
@@ -117,12 +117,14 @@ def paper_case(memory: float, impacts: bool = False) -> Scenario:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--measure", type=float, default=600.0, help="storm seconds per seed timed")
+    parser.add_argument(
+        "--measure", type=float, default=3600.0, help="storm seconds per seed timed"
+    )
     parser.add_argument("--reference-measure", type=float, default=60.0)
     parser.add_argument(
         "--seeds", type=int, default=16, help="seeds in the batched runs (groups of 8 a thread)"
     )
-    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
         "--memory", type=float, default=60.0, help="radiation memory (s); the issue's case: 60"
     )
