@@ -1,5 +1,5 @@
 //! Small dense matrix-vector products for the per-step work (the stepper's
-//! `n x 4n` gain), in a fixed summation order whatever the vector extension.
+//! `n x 4n` or `n x 3n` gain), in a fixed summation order whatever the vector extension.
 //!
 //! The matrix is stored column by column, each column as lane arrays (rows
 //! padded with zeros to a multiple of [`LANES`]). `y = A x` takes up to four
@@ -10,8 +10,10 @@
 //!
 //! [`LaneMatrix::apply_across`] multiplies `W` vectors at once, lanes across
 //! the vectors (a lock-step seed group's states, [`crate::lockstep`]): each
-//! entry of `A` is broadcast once for all of them, and each lane sums in the
-//! order above, so lane `l` is bitwise `apply` of the `l`-th vector.
+//! entry of `A` is broadcast once for all of them (eight rows at a time, so
+//! each column's vector is loaded once for eight broadcasts), and each lane
+//! sums in the order above, so lane `l` is bitwise `apply` of the `l`-th
+//! vector.
 
 use faer::MatRef;
 
@@ -84,8 +86,8 @@ impl LaneMatrix {
         for first in (0..self.rows).step_by(CHUNK * LANES) {
             let height = (CHUNK * LANES).min(self.rows.next_multiple_of(LANES) - first);
             let data = &self.data[at..at + height * self.cols];
-            for top in (0..height.min(self.rows - first)).step_by(4) {
-                let end = self.rows.min(first + top + 4);
+            for top in (0..height.min(self.rows - first)).step_by(LANES) {
+                let end = self.rows.min(first + top + LANES);
                 rows_across(data, height, top, x, &mut y[first + top..end]);
             }
             at += height * self.cols;
@@ -93,10 +95,11 @@ impl LaneMatrix {
     }
 }
 
-/// Rows `top..top + 4` of a chunk `height` rows high (`data`, column by
-/// column) times `W` vectors, into `y` (up to four of them). Four rows at a
-/// time, each with its even and odd sums, are eight named registers: arrays
-/// of accumulators end up on the stack.
+/// Rows `top..top + 8` of a chunk `height` rows high (`data`, column by
+/// column) times `W` vectors, into `y` (up to eight of them). Eight rows at a
+/// time, each with its even and odd sums, are sixteen named registers (arrays
+/// of accumulators end up on the stack); each column's vector is loaded once
+/// for the eight.
 #[inline(always)]
 fn rows_across<const W: usize>(
     data: &[f64],
@@ -105,36 +108,50 @@ fn rows_across<const W: usize>(
     x: &[Lanes<W>],
     y: &mut [Lanes<W>],
 ) {
-    let rows = |column: &[f64]| -> [Lanes<W>; 4] {
-        let a: &[f64; 4] = column[top..top + 4].try_into().unwrap();
+    let rows = |column: &[f64]| -> [Lanes<W>; 8] {
+        let a: &[f64; 8] = column[top..top + 8].try_into().unwrap();
         a.map(Lanes::splat)
     };
-    let mut even = [Lanes::ZERO; 4];
-    let mut odd = [Lanes::ZERO; 4];
-    let [e0, e1, e2, e3] = &mut even;
-    let [o0, o1, o2, o3] = &mut odd;
+    let z = Lanes::ZERO;
+    let (mut e0, mut e1, mut e2, mut e3, mut e4, mut e5, mut e6, mut e7) = (z, z, z, z, z, z, z, z);
+    let (mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7) = (z, z, z, z, z, z, z, z);
     for (xs, pair) in x.chunks_exact(2).zip(data.chunks_exact(2 * height)) {
         let (a, b) = pair.split_at(height);
-        let ([a0, a1, a2, a3], [b0, b1, b2, b3]) = (rows(a), rows(b));
-        *e0 = a0.mul_add(xs[0], *e0);
-        *e1 = a1.mul_add(xs[0], *e1);
-        *e2 = a2.mul_add(xs[0], *e2);
-        *e3 = a3.mul_add(xs[0], *e3);
-        *o0 = b0.mul_add(xs[1], *o0);
-        *o1 = b1.mul_add(xs[1], *o1);
-        *o2 = b2.mul_add(xs[1], *o2);
-        *o3 = b3.mul_add(xs[1], *o3);
+        let ([a0, a1, a2, a3, a4, a5, a6, a7], [b0, b1, b2, b3, b4, b5, b6, b7]) =
+            (rows(a), rows(b));
+        e0 = a0.mul_add(xs[0], e0);
+        e1 = a1.mul_add(xs[0], e1);
+        e2 = a2.mul_add(xs[0], e2);
+        e3 = a3.mul_add(xs[0], e3);
+        e4 = a4.mul_add(xs[0], e4);
+        e5 = a5.mul_add(xs[0], e5);
+        e6 = a6.mul_add(xs[0], e6);
+        e7 = a7.mul_add(xs[0], e7);
+        o0 = b0.mul_add(xs[1], o0);
+        o1 = b1.mul_add(xs[1], o1);
+        o2 = b2.mul_add(xs[1], o2);
+        o3 = b3.mul_add(xs[1], o3);
+        o4 = b4.mul_add(xs[1], o4);
+        o5 = b5.mul_add(xs[1], o5);
+        o6 = b6.mul_add(xs[1], o6);
+        o7 = b7.mul_add(xs[1], o7);
     }
     if let ([s], Some(column)) = (
         x.chunks_exact(2).remainder(),
         data.chunks_exact(height).last(),
     ) {
-        let [a0, a1, a2, a3] = rows(column);
-        *e0 = a0.mul_add(*s, *e0);
-        *e1 = a1.mul_add(*s, *e1);
-        *e2 = a2.mul_add(*s, *e2);
-        *e3 = a3.mul_add(*s, *e3);
+        let [a0, a1, a2, a3, a4, a5, a6, a7] = rows(column);
+        e0 = a0.mul_add(*s, e0);
+        e1 = a1.mul_add(*s, e1);
+        e2 = a2.mul_add(*s, e2);
+        e3 = a3.mul_add(*s, e3);
+        e4 = a4.mul_add(*s, e4);
+        e5 = a5.mul_add(*s, e5);
+        e6 = a6.mul_add(*s, e6);
+        e7 = a7.mul_add(*s, e7);
     }
+    let even = [e0, e1, e2, e3, e4, e5, e6, e7];
+    let odd = [o0, o1, o2, o3, o4, o5, o6, o7];
     for ((y, e), o) in y.iter_mut().zip(even).zip(odd) {
         *y = e + o;
     }
