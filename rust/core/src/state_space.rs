@@ -542,9 +542,8 @@ struct SeedRotations<const W: usize> {
     markov: Vec<[f64; PASS - 1]>,
     /// The modes' blocked coefficients, channel after channel.
     coefficients: Vec<[f64; BLOCKED]>,
-    /// Per mode, `z1 / b1` and `z2 / b1` at the last pass, a seed a lane.
-    first: Vec<Lanes<W>>,
-    second: Vec<Lanes<W>>,
+    /// Per mode, `[z1, z2] / b1` at the last pass, a seed a lane.
+    state: Vec<[Lanes<W>; 2]>,
     /// Per channel: `s_j`, `j < PASS`.
     sums: Vec<[Lanes<W>; PASS]>,
     /// Each channel's input at the pushes since the last pass.
@@ -596,8 +595,7 @@ impl<const W: usize> SeedRotations<W> {
         Self {
             markov,
             coefficients,
-            first: vec![Lanes::ZERO; count],
-            second: vec![Lanes::ZERO; count],
+            state: vec![[Lanes::ZERO; 2]; count],
             sums: vec![[Lanes::ZERO; PASS]; channels.len()],
             recent: vec![[Lanes::ZERO; PASS]; channels.len()],
             channels: channels
@@ -632,10 +630,9 @@ impl<const W: usize> SeedRotations<W> {
             let (u, mut s) = (*recent, [Lanes::ZERO; PASS]);
             let modes = self.coefficients[at..at + count]
                 .iter()
-                .zip(&mut self.first[at..at + count])
-                .zip(&mut self.second[at..at + count]);
-            for ((row, x1), x2) in modes {
-                rotation_pass(row, x1, x2, &u, &mut s);
+                .zip(&mut self.state[at..at + count]);
+            for (row, z) in modes {
+                rotation_pass(row, z, &u, &mut s);
             }
             *sums = s;
             at += count;
@@ -677,13 +674,12 @@ impl<const W: usize> SeedRotations<W> {
 }
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
-/// (oldest first) from its `[x1, x2]`, and `sums[j] += b1 c A^j z` of its new
-/// state `z`.
+/// (oldest first) from its `z = [x1, x2]`, and `sums[j] += b1 c A^j z` of its
+/// new state.
 #[inline(always)]
 fn rotation_pass<const W: usize>(
     row: &[f64; BLOCKED],
-    x1: &mut Lanes<W>,
-    x2: &mut Lanes<W>,
+    z: &mut [Lanes<W>; 2],
     u: &[Lanes<W>; PASS],
     sums: &mut [Lanes<W>; PASS],
 ) {
@@ -700,9 +696,10 @@ fn rotation_pass<const W: usize>(
         }
     }
     let (p11, p21, minus_p21) = (at(0), at(1), at(2));
-    z1 = p11.mul_add(*x1, minus_p21.mul_add(*x2, z1));
-    z2 = p21.mul_add(*x1, p11.mul_add(*x2, z2));
-    (*x1, *x2) = (z1, z2);
+    let [x1, x2] = *z;
+    z1 = p11.mul_add(x1, minus_p21.mul_add(x2, z1));
+    z2 = p21.mul_add(x1, p11.mul_add(x2, z2));
+    *z = [z1, z2];
     for (j, sum) in sums.iter_mut().enumerate() {
         *sum = at(OUTPUTS + 2 * j).mul_add(z1, at(OUTPUTS + 2 * j + 1).mul_add(z2, *sum));
     }
