@@ -17,11 +17,17 @@ pub(crate) struct SparseLanes {
     starts: Vec<usize>,
     columns: Vec<usize>,
     values: Vec<Lanes>,
-    /// Row `i`'s nonzeros `(column, value)` are `terms[row_starts[i]..row_starts[i + 1]]`,
-    /// in column order (for [`SparseLanes::add_product_across`]).
-    row_starts: Vec<usize>,
-    terms: Vec<(usize, f64)>,
+    /// The rows four by four (for [`SparseLanes::add_product_across`]): quad
+    /// `q`'s terms are `quad_terms[quads[q]..quads[q + 1]]`, the `t`-th
+    /// holding each of its rows' `t`-th nonzero `(column, value)` in column
+    /// order, `(0, 0.0)` past a row's last (and for rows past `rows`).
+    quads: Vec<usize>,
+    quad_terms: Vec<[(usize, f64); QUAD]>,
 }
+
+/// Rows whose sums [`SparseLanes::add_product_across`] runs together (four
+/// independent chains of multiply-adds, against one a row).
+const QUAD: usize = 4;
 
 impl SparseLanes {
     /// From `data`, row-major with rows of `cols` entries.
@@ -33,13 +39,27 @@ impl SparseLanes {
             starts: vec![0],
             columns: Vec::new(),
             values: Vec::new(),
-            row_starts: vec![0],
-            terms: Vec::new(),
+            quads: vec![0],
+            quad_terms: Vec::new(),
         };
-        for row in &rows {
-            let nonzeros = row.iter().enumerate().filter(|&(_, &a)| a != 0.0);
-            sparse.terms.extend(nonzeros.map(|(k, &a)| (k, a)));
-            sparse.row_starts.push(sparse.terms.len());
+        for quad in rows.chunks(QUAD) {
+            let terms: Vec<Vec<(usize, f64)>> = quad
+                .iter()
+                .map(|row| {
+                    let nonzeros = row.iter().enumerate().filter(|&(_, &a)| a != 0.0);
+                    nonzeros.map(|(k, &a)| (k, a)).collect()
+                })
+                .collect();
+            let length = terms.iter().map(Vec::len).max().unwrap_or(0);
+            sparse.quad_terms.extend((0..length).map(|t| {
+                std::array::from_fn(|r| {
+                    terms
+                        .get(r)
+                        .and_then(|row| row.get(t).copied())
+                        .unwrap_or((0, 0.0))
+                })
+            }));
+            sparse.quads.push(sparse.quad_terms.len());
         }
         for block in rows.chunks(LANES) {
             for k in 0..cols {
@@ -79,20 +99,28 @@ impl SparseLanes {
 
 impl SparseLanes {
     /// `y[i] += sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
-    /// entries), each row adding its nonzero terms in column order: lane `l`
-    /// is bitwise [`SparseLanes::add_product`] of the `l`-th lanes, whose extra
-    /// zero terms change no sum that does not start at -0 (round to nearest
-    /// never gives -0 otherwise). Call it inside
+    /// entries), each row adding its nonzero terms in column order, four rows
+    /// at a time: lane `l` is bitwise [`SparseLanes::add_product`] of the
+    /// `l`-th lanes (the extra zero terms of both change no sum that does not
+    /// start at -0; round to nearest never gives -0 otherwise). Call it inside
     /// [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
         assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
-        for (i, y) in y.iter_mut().enumerate() {
-            let mut sum = *y;
-            for &(k, a) in &self.terms[self.row_starts[i]..self.row_starts[i + 1]] {
-                sum = Lanes::splat(a).mul_add(x[k], sum);
+        for (q, y) in y.chunks_mut(QUAD).enumerate() {
+            let sum = |r: usize| y.get(r).copied().unwrap_or(Lanes::ZERO);
+            let (mut s0, mut s1, mut s2, mut s3) = (sum(0), sum(1), sum(2), sum(3));
+            for &[(k0, a0), (k1, a1), (k2, a2), (k3, a3)] in
+                &self.quad_terms[self.quads[q]..self.quads[q + 1]]
+            {
+                s0 = Lanes::splat(a0).mul_add(x[k0], s0);
+                s1 = Lanes::splat(a1).mul_add(x[k1], s1);
+                s2 = Lanes::splat(a2).mul_add(x[k2], s2);
+                s3 = Lanes::splat(a3).mul_add(x[k3], s3);
             }
-            *y = sum;
+            for (y, sum) in y.iter_mut().zip([s0, s1, s2, s3]) {
+                *y = sum;
+            }
         }
     }
 }
