@@ -40,7 +40,7 @@ pub(crate) struct PartitionedFft {
     z_im: Vec<f64>,
     /// The last `2 b` velocities of each `(j, c)`, at `[(j cols + c) 2 b + s mod 2 b]`.
     window: Vec<f64>,
-    /// This block's far histories, `[(i cols + c) b + s]`.
+    /// This block's far histories, `[(s cols + c) n + i]`: a step's in one run.
     out: Vec<f64>,
     acc_re: Vec<f64>,
     acc_im: Vec<f64>,
@@ -159,11 +159,11 @@ impl PartitionedFft {
         if self.block != Some(m) {
             self.start_block(m);
         }
+        let width = self.cols * self.n;
         let s = t % size;
-        for c in 0..self.cols {
-            for i in 0..self.n {
-                out[c * self.n + i] += self.out[(i * self.cols + c) * size + s];
-            }
+        let now = &self.out[s * width..(s + 1) * width];
+        for (o, &h) in out[..width].iter_mut().zip(now) {
+            *o += h;
         }
     }
 
@@ -179,9 +179,10 @@ impl PartitionedFft {
             for j in 0..n {
                 for c in 0..cols {
                     let window = &self.window[(j * cols + c) * length..][..length];
-                    for (r, value) in self.time.iter_mut().enumerate() {
-                        *value = window[(first + r) % length];
-                    }
+                    // `time[r] = window[(first + r) % length]`, as two copies.
+                    let (older, newer) = window.split_at(first);
+                    self.time[..length - first].copy_from_slice(newer);
+                    self.time[length - first..].copy_from_slice(older);
                     self.transform_time();
                     let at = ((slot * n + j) * cols + c) * padded;
                     for (k, z) in self.spectrum.iter().enumerate() {
@@ -204,8 +205,10 @@ impl PartitionedFft {
                 self.inverse
                     .process_with_scratch(&mut self.spectrum, &mut self.time, &mut self.scratch)
                     .expect("buffer lengths are set at construction");
-                let at = (i * cols + c) * size;
-                self.out[at..at + size].copy_from_slice(&self.time[size..]);
+                let (width, at) = (cols * n, c * n + i);
+                for (r, &h) in self.time[size..].iter().enumerate() {
+                    self.out[r * width + at] = h;
+                }
             }
         }
         self.block = Some(m);
