@@ -38,7 +38,7 @@ pub(crate) struct PartitionedFft {
     /// Ring of input spectra: `[(slot n + j) cols + c] padded + k`.
     z_re: Vec<f64>,
     z_im: Vec<f64>,
-    /// The last `2 b` velocities of each `(j, c)`, at `[(j cols + c) 2 b + s mod 2 b]`.
+    /// The last `2 b` velocities, at `[((s mod 2 b) cols + c) n + j]`: a step's in one run.
     window: Vec<f64>,
     /// This block's far histories, `[(s cols + c) n + i]`: a step's in one run.
     out: Vec<f64>,
@@ -141,13 +141,9 @@ impl PartitionedFft {
 
     /// Records the newest velocities, `v[c n + j]` for input `c`.
     pub(crate) fn push(&mut self, v: &[f64]) {
-        let length = 2 * self.size;
-        let at = self.pushed % length;
-        for c in 0..self.cols {
-            for j in 0..self.n {
-                self.window[(j * self.cols + c) * length + at] = v[c * self.n + j];
-            }
-        }
+        let (length, width) = (2 * self.size, self.cols * self.n);
+        let at = (self.pushed % length) * width;
+        self.window[at..at + width].copy_from_slice(&v[..width]);
         self.pushed += 1;
     }
 
@@ -176,13 +172,18 @@ impl PartitionedFft {
             // Z_{m-1}: samples (m - 2) b .. m b - 1; those before t = 0 were never written.
             let slot = (m - 1) % self.partitions;
             let first = (m % 2) * size;
+            let width = cols * n;
             for j in 0..n {
                 for c in 0..cols {
-                    let window = &self.window[(j * cols + c) * length..][..length];
-                    // `time[r] = window[(first + r) % length]`, as two copies.
-                    let (older, newer) = window.split_at(first);
-                    self.time[..length - first].copy_from_slice(newer);
-                    self.time[length - first..].copy_from_slice(older);
+                    // `time[r]` is sample `(first + r) mod length` of `(j, c)`.
+                    let (newer, older) = self.time.split_at_mut(length - first);
+                    let sample = |s: usize| self.window[s * width + c * n + j];
+                    for (r, t) in newer.iter_mut().enumerate() {
+                        *t = sample(first + r);
+                    }
+                    for (r, t) in older.iter_mut().enumerate() {
+                        *t = sample(r);
+                    }
                     self.transform_time();
                     let at = ((slot * n + j) * cols + c) * padded;
                     for (k, z) in self.spectrum.iter().enumerate() {
