@@ -54,6 +54,8 @@ def call(**changes):
         (dict(beta=0.0), "`beta` must be finite and > 0"),
         (dict(scheme="generalized-alpha", rho_inf=1.5), "`rho_inf` must be in [0, 1]"),
         (dict(rho_inf=0.5), '`rho_inf` applies to scheme="generalized-alpha"'),
+        (dict(scheme="generalized-alpha", beta=0.3), '`beta` applies to scheme="newmark"'),
+        (dict(scheme="rk4", gamma=0.6), '`gamma` applies to scheme="newmark", not "rk4"'),
         (
             dict(output_displacement=np.zeros((3, 2)), output_velocity=np.zeros((4, 2))),
             "`output_velocity` must have shape (n_outputs, 2)",

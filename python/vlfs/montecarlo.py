@@ -44,7 +44,7 @@ from . import _core
 from .errors import InputError
 from .scenario import Scenario
 from .simulate import DIRECTIONS, memory_lags, model_arrays, radiation_attributes, radiation_fit
-from .solver import resolve_rho_inf
+from .solver import resolve_newmark, resolve_rho_inf
 from .structure import Structure
 from .study import write_atomically
 
@@ -127,7 +127,11 @@ class _Campaign:
                 f'{scenario.source}: [solver] scheme = "rk4" (explicit, for cross-checks with '
                 'WEC-Sim) is for vlfs.simulate; campaigns use "newmark" or "generalized-alpha"'
             )
-        self.model["rho_inf"] = resolve_rho_inf(self.model["scheme"], self.model["rho_inf"])
+        scheme = self.model["scheme"]
+        self.model["rho_inf"] = resolve_rho_inf(scheme, self.model["rho_inf"])
+        self.model["beta"], self.model["gamma"] = resolve_newmark(
+            scheme, self.model["beta"], self.model["gamma"]
+        )
         self.fit = radiation_fit(scenario, self.model["kernel"])
         if self.fit is not None:
             self.model.update(

@@ -80,8 +80,8 @@ def model_arrays(structure: Structure, scenario: Scenario) -> dict[str, Any]:
         output_displacement=contiguous(d[:, free]) if d.size else None,
         output_velocity=contiguous(e[:, free]) if e.size else None,
         scheme=solver.get("scheme", "newmark"),
-        beta=solver.get("beta", 0.25),
-        gamma=solver.get("gamma", 0.5),
+        beta=solver.get("beta"),
+        gamma=solver.get("gamma"),
         rho_inf=solver.get("rho_inf"),
     )
 

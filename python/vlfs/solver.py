@@ -63,6 +63,16 @@ def resolve_rho_inf(scheme: str, rho_inf: float | None) -> float:
     return DEFAULT_RHO_INF if rho_inf is None else float(rho_inf)
 
 
+def resolve_newmark(scheme: str, beta: float | None, gamma: float | None) -> tuple[float, float]:
+    """Newmark's ``(beta, gamma)`` to use (default 1/4, 1/2), refusing them for the
+    other schemes, which do not use them."""
+    if scheme != "newmark":
+        for name, value in (("beta", beta), ("gamma", gamma)):
+            if value is not None:
+                raise InputError(f'`{name}` applies to scheme="newmark", not "{scheme}"')
+    return (0.25 if beta is None else float(beta), 0.5 if gamma is None else float(gamma))
+
+
 def result_from_record(record: dict[str, Any], dt: float) -> CumminsResult:
     """Wraps the core's dict of arrays with its time axis."""
     return CumminsResult(
@@ -83,8 +93,8 @@ def solve_cummins(
     kernel: FloatArray | None = None,
     damping: FloatArray | None = None,
     scheme: str = "newmark",
-    beta: float = 0.25,
-    gamma: float = 0.5,
+    beta: float | None = None,
+    gamma: float | None = None,
     rho_inf: float | None = None,
     x0: FloatArray | None = None,
     v0: FloatArray | None = None,
@@ -114,9 +124,10 @@ def solve_cummins(
         Linear damping ``B`` (N s/m, ...), e.g. connector and mooring dashpots.
     scheme : "newmark" or "generalized-alpha"
         Newmark with ``beta``, ``gamma`` (default 1/4, 1/2: average acceleration,
-        no numerical dissipation), or Chung-Hulbert generalized-alpha with
-        high-frequency spectral radius ``rho_inf`` (default 0.8), which damps
-        the spurious oscillation of stiff connectors above ``1/dt``; or
+        no numerical dissipation; refused for the other schemes), or
+        Chung-Hulbert generalized-alpha with high-frequency spectral radius
+        ``rho_inf`` (default 0.8), which damps the spurious oscillation of stiff
+        connectors above ``1/dt``; or
         ``"rk4"``, WEC-Sim's scheme for cross-checks with it: explicit
         fourth-order Runge-Kutta with the memory force held over each step
         (first order in ``dt`` with a kernel), which needs ``force_midpoint``
@@ -171,6 +182,7 @@ def solve_cummins(
     }
     if isinstance(memory_block, bool) or not isinstance(memory_block, int) or memory_block < 0:
         raise InputError(f"memory_block must be an int >= 0 (0: automatic), got {memory_block!r}")
+    beta, gamma = resolve_newmark(scheme, beta, gamma)
     if scheme == "newmark" and gamma >= 0.5 and 0 < beta < (gamma + 0.5) ** 2 / 4:
         warnings.warn(
             f"Newmark with beta = {beta} and gamma = {gamma} is only conditionally stable "
@@ -182,8 +194,8 @@ def solve_cummins(
         record = _core.solve_cummins(
             dt=float(dt),
             scheme=scheme,
-            beta=float(beta),
-            gamma=float(gamma),
+            beta=beta,
+            gamma=gamma,
             rho_inf=resolve_rho_inf(scheme, rho_inf),
             store_states=bool(store_states),
             memory_block=int(memory_block),
