@@ -659,14 +659,13 @@ impl<const W: usize> SeedRotations<W> {
     /// terms' loop of a known length).
     #[inline(always)]
     fn add_history_after<const P: usize>(&self, out: &mut [Lanes<W>]) {
-        let p = P;
         let per_channel = self.channels.iter().zip(&self.markov);
         for ((&(_, output, _), markov), (sums, recent)) in
             per_channel.zip(self.sums.iter().zip(&self.recent))
         {
-            let mut h = sums[p];
-            for i in 1..=p {
-                h = Lanes::splat(markov[p - i]).mul_add(recent[i - 1], h);
+            let mut h = sums[P];
+            for i in 1..=P {
+                h = Lanes::splat(markov[P - i]).mul_add(recent[i - 1], h);
             }
             out[output] = out[output] + h;
         }

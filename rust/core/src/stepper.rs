@@ -170,7 +170,7 @@ impl Iteration {
         let on_acceleration = &effective_damping * faer::Scale(keep * dt * (1.0 - gamma))
             + &stiffness * faer::Scale(keep * dt * dt * (0.5 - beta))
             + &mass * faer::Scale(alpha_m);
-        assert!(!predictor || (alpha_m == 0.0 && alpha_f == 0.0));
+        debug_assert!(!predictor || (alpha_m == 0.0 && alpha_f == 0.0));
         let update = Update {
             dt,
             beta,
