@@ -22,6 +22,12 @@ pub(crate) struct Lanes<const W: usize = LANES>(pub(crate) [f64; W]);
 
 impl<const W: usize> Lanes<W> {
     pub(crate) const ZERO: Self = Self([0.0; W]);
+    /// Evaluated (at compile time) where `[Lanes<W>]` is viewed as `f64`s:
+    /// no padding, the size `8 W` a multiple of the alignment, 64.
+    const UNPADDED: () = assert!(
+        W.is_multiple_of(8),
+        "no padding: the size 8 W a multiple of the alignment"
+    );
 
     #[inline(always)]
     pub(crate) fn splat(value: f64) -> Self {
@@ -78,26 +84,16 @@ impl<const W: usize> Lanes<W> {
 /// themselves, LLVM may vectorise it across them, in gathers and scatters.
 #[inline(always)]
 pub(crate) fn flat<const W: usize>(lanes: &[Lanes<W>]) -> &[f64] {
-    const {
-        assert!(
-            W.is_multiple_of(8),
-            "no padding: the size 8 W a multiple of the alignment"
-        )
-    };
+    let () = Lanes::<W>::UNPADDED;
     // SAFETY: `Lanes<W>` is `repr(C)` around `[f64; W]`, with no padding
-    // when `8 W` is a multiple of its alignment, 64.
+    // (checked at compile time just above).
     unsafe { std::slice::from_raw_parts(lanes.as_ptr().cast(), lanes.len() * W) }
 }
 
 /// [`flat`], mutable.
 #[inline(always)]
 pub(crate) fn flat_mut<const W: usize>(lanes: &mut [Lanes<W>]) -> &mut [f64] {
-    const {
-        assert!(
-            W.is_multiple_of(8),
-            "no padding: the size 8 W a multiple of the alignment"
-        )
-    };
+    let () = Lanes::<W>::UNPADDED;
     // SAFETY: as in `flat`.
     unsafe { std::slice::from_raw_parts_mut(lanes.as_mut_ptr().cast(), lanes.len() * W) }
 }

@@ -564,7 +564,7 @@ impl<const W: usize> SeedRotations<W> {
         let mut coefficients = Vec::new();
         let mut markov = Vec::new();
         for channel in &channels {
-            let mut m = [0.0; PASS - 1];
+            let mut channel_markov = [0.0; PASS - 1];
             for &[a11, a21, b1, c1, c2] in &channel.modes {
                 let mut row = [0.0; BLOCKED];
                 // A^m e1, m = 1 .. PASS (the last one the first column of A^PASS).
@@ -583,13 +583,13 @@ impl<const W: usize> SeedRotations<W> {
                 for j in 0..PASS {
                     row[OUTPUTS + 2 * j..OUTPUTS + 2 * j + 2].copy_from_slice(&d);
                     if j + 1 < PASS {
-                        m[j] += d[0];
+                        channel_markov[j] += d[0];
                     }
                     d = turn([a11, -a21], d);
                 }
                 coefficients.push(row);
             }
-            markov.push(m);
+            markov.push(channel_markov);
         }
         let count = coefficients.len();
         Self {
