@@ -18,6 +18,8 @@
 //! all of a fit, are stepped a pass of several steps at a time
 //! ([`SeedRotations`]), so a lane equals the one-seed memory to round-off.
 
+use std::collections::HashMap;
+
 use crate::simd::{LANES, Lanes};
 
 /// Borrowed matrices of a state-space fit: `a` (q x q), `b` (q x n), `c` (n x q), row-major.
@@ -531,16 +533,21 @@ const OUTPUTS: usize = SECOND_ROWS + PASS - 1;
 /// (`b1 c` its output), so the input enters as it is. The states and
 /// coefficients, too many for the L1 cache, are read once a pass instead of
 /// once a step, and a mode costs `4 + 2 / PASS` fused multiply-adds a step.
+/// Channels with bitwise the same modes (an entry of identical modules, next
+/// to each other in the channels' order) share one copy of the coefficients,
+/// which the later ones then read from the L1 cache.
 /// The same algebra as the one-seed [`Groups`], to round-off (fused
 /// multiply-adds, another order); each lane its seed's arithmetic alone, in a
 /// fixed order.
 #[derive(Debug, Clone)]
 struct SeedRotations<const W: usize> {
-    /// Per channel: input, output and number of modes.
-    channels: Vec<(usize, usize, usize)>,
+    /// Per channel: input, output, number of modes and where its modes'
+    /// coefficients start.
+    channels: Vec<(usize, usize, usize, usize)>,
     /// Per channel: `M_1 .. M_{PASS-1}`.
     markov: Vec<[f64; PASS - 1]>,
-    /// The modes' blocked coefficients, channel after channel.
+    /// The modes' blocked coefficients, stored once for channels with the same
+    /// modes (e.g. an entry of identical modules).
     coefficients: Vec<[f64; BLOCKED]>,
     /// Per mode, `[z1, z2] / b1` at the last pass, a seed a lane.
     state: Vec<[Lanes<W>; 2]>,
@@ -563,7 +570,14 @@ impl<const W: usize> SeedRotations<W> {
         let channels = channels(modes);
         let mut coefficients = Vec::new();
         let mut markov = Vec::new();
+        let mut starts = Vec::new();
+        // Channels with bitwise the same modes, and where their rows start.
+        let mut stored: HashMap<Vec<[u64; 5]>, usize> = HashMap::new();
+        let mut states = 0;
         for channel in &channels {
+            let bits = channel.modes.iter().map(|m| m.map(f64::to_bits)).collect();
+            let at = coefficients.len();
+            let start = *stored.entry(bits).or_insert(at);
             let mut channel_markov = [0.0; PASS - 1];
             for &[a11, a21, b1, c1, c2] in &channel.modes {
                 let mut row = [0.0; BLOCKED];
@@ -587,20 +601,24 @@ impl<const W: usize> SeedRotations<W> {
                     }
                     d = turn([a11, -a21], d);
                 }
-                coefficients.push(row);
+                if start == at {
+                    coefficients.push(row);
+                }
             }
             markov.push(channel_markov);
+            starts.push(start);
+            states += channel.modes.len();
         }
-        let count = coefficients.len();
         Self {
             markov,
             coefficients,
-            state: vec![[Lanes::ZERO; 2]; count],
+            state: vec![[Lanes::ZERO; 2]; states],
             sums: vec![[Lanes::ZERO; PASS]; channels.len()],
             recent: vec![[Lanes::ZERO; PASS]; channels.len()],
             channels: channels
                 .iter()
-                .map(|c| (c.input, c.output, c.modes.len()))
+                .zip(starts)
+                .map(|(c, start)| (c.input, c.output, c.modes.len(), start))
                 .collect(),
             pending: 0,
         }
@@ -609,7 +627,7 @@ impl<const W: usize> SeedRotations<W> {
     /// Records `v` (a seed a lane); every [`PASS`]-th push, the pass.
     #[inline(always)]
     fn push(&mut self, v: &[Lanes<W>]) {
-        for (recent, &(input, _, _)) in self.recent.iter_mut().zip(&self.channels) {
+        for (recent, &(input, ..)) in self.recent.iter_mut().zip(&self.channels) {
             recent[self.pending] = v[input];
         }
         self.pending += 1;
@@ -625,10 +643,10 @@ impl<const W: usize> SeedRotations<W> {
     fn pass(&mut self) {
         let mut at = 0;
         let per_channel = self.channels.iter().zip(&self.recent).zip(&mut self.sums);
-        for ((&(_, _, count), recent), sums) in per_channel {
+        for ((&(_, _, count, start), recent), sums) in per_channel {
             // A copy, so the inputs stay in registers through the modes.
             let (u, mut s) = (*recent, [Lanes::ZERO; PASS]);
-            let modes = self.coefficients[at..at + count]
+            let modes = self.coefficients[start..start + count]
                 .iter()
                 .zip(&mut self.state[at..at + count]);
             for (row, z) in modes {
@@ -660,7 +678,7 @@ impl<const W: usize> SeedRotations<W> {
     #[inline(always)]
     fn add_history_after<const P: usize>(&self, out: &mut [Lanes<W>]) {
         let per_channel = self.channels.iter().zip(&self.markov);
-        for ((&(_, output, _), markov), (sums, recent)) in
+        for ((&(_, output, ..), markov), (sums, recent)) in
             per_channel.zip(self.sums.iter().zip(&self.recent))
         {
             let mut h = sums[P];
@@ -977,6 +995,45 @@ mod mode_layout_tests {
         }
         check(n, &blocks, true);
         check_seeds(n, &blocks);
+    }
+
+    #[test]
+    fn channels_with_the_same_modes_share_their_coefficients_not_their_states() {
+        // Channels 0 -> 0 and 1 -> 1 with bitwise the same three modes (an entry
+        // of two identical modules), and 2 -> 2 with its own two.
+        let rotation = |r: f64, t: f64, c: f64| [r * t.cos(), r * t.sin(), 1.3, c, 0.4 - c];
+        let same: Vec<[f64; 5]> = (0..3)
+            .map(|m| rotation(0.97 - 0.02 * m as f64, 0.3 + 0.2 * m as f64, 0.5 + m as f64))
+            .collect();
+        let other = [rotation(0.9, 0.7, -1.0), rotation(0.8, 1.1, 2.0)];
+        let channel = |modes: &[[f64; 5]], i: usize| -> Vec<Coefficients<5>> {
+            modes.iter().map(|&m| (m, i, i)).collect()
+        };
+        let parts = [channel(&same, 0), channel(&same, 1), channel(&other, 2)];
+        let mut together = SeedRotations::<8>::new(&parts.concat());
+        assert_eq!(
+            together.coefficients.len(),
+            5,
+            "the shared modes stored once"
+        );
+        let mut apart: Vec<_> = parts.iter().map(|p| SeedRotations::<8>::new(p)).collect();
+        for step in 0..29 {
+            let v: Vec<Lanes<8>> = (0..3)
+                .map(|j| {
+                    Lanes(std::array::from_fn(|s| {
+                        (0.9 * step as f64 + j as f64 + s as f64).cos()
+                    }))
+                })
+                .collect();
+            let (mut got, mut want) = (vec![Lanes::ZERO; 3], vec![Lanes::ZERO; 3]);
+            together.push(&v);
+            together.add_history(&mut got);
+            for part in &mut apart {
+                part.push(&v);
+                part.add_history(&mut want);
+            }
+            assert_eq!(got, want, "step {step}");
+        }
     }
 
     #[test]
