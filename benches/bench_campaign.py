@@ -13,7 +13,11 @@ printed in seeds per minute on this machine:
 - Rust fast exact: the default, block-sparse, near lags blocked and far lags
   by partitioned FFT, identical modules convolved together;
 - Rust state-space: ``[solver] radiation = "state-space"`` at its default
-  tolerance (connector loads within 1% RMS of the convolution);
+  tolerance, fitted to the kernel cut at ``--state-space-memory`` s: at 60 s (the
+  issue's case) and at 120 s (examples/paper.toml's own memory). Only the 120 s
+  fit keeps the connector loads within 1% RMS of its convolution
+  (``benches/state_space_accuracy.py``): the 60 s kernel is cut where it is still
+  5-12% of its peak, not passive, and its fit departs from it;
 each single seed on one thread and batched (``--seeds`` seeds on all cores;
 the engine steps seeds in lock-step groups of 8 on one thread, so 16 seeds
 give each of 2 cores a group, and a single seed is a group padded with 7
@@ -128,6 +132,13 @@ def main() -> None:
     parser.add_argument(
         "--memory", type=float, default=60.0, help="radiation memory (s); the issue's case: 60"
     )
+    parser.add_argument(
+        "--state-space-memory",
+        type=float,
+        nargs="+",
+        default=[60.0, 120.0],
+        help="kernel lengths (s) fitted for the state-space rows (120: the paper example's)",
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore", UserWarning)  # sea components above the database's range
 
@@ -155,13 +166,18 @@ def main() -> None:
         ("Rust blocked (32 steps)", {"memory_block": 32}),
         ("Rust fast exact (FFT far lags)", {"memory_block": 0}),
     ]
-    fitted = paper_case(args.memory)
-    fitted.solver["radiation"] = "state-space"
-    ss_campaign = _Campaign(fitted, args.measure)
-    fit = ss_campaign.fit
-    variants.append((f"Rust state-space ({fit.states} states)", {}))
+    cases = dict.fromkeys([label for label, _ in variants], campaign)
+    fits = []
+    for memory in args.state_space_memory:
+        fitted = paper_case(memory)
+        fitted.solver["radiation"] = "state-space"
+        fitted_campaign = _Campaign(fitted, args.measure)
+        label = f"Rust state-space ({memory:g} s, {fitted_campaign.fit.states} states)"
+        variants.append((label, {}))
+        cases[label] = fitted_campaign
+        fits.append((memory, fitted_campaign.fit))
     for label, options in variants:
-        case = ss_campaign if label.startswith("Rust state-space") else campaign
+        case = cases[label]
         rows.append(
             (f"{label}, 1 seed, 1 thread", campaign_rate(case, 1, 1, args.repeats, **options))
         )
@@ -179,15 +195,16 @@ def main() -> None:
         )
     )
     base = rows[0][1]
-    print(f"{'variant':<52} {'us/step/seed':>13} {'3-h seeds/min':>14} {'x reference':>12}")
+    print(f"{'variant':<60} {'us/step/seed':>13} {'3-h seeds/min':>14} {'x reference':>12}")
     for label, seconds in rows:
         per_minute = 60.0 / (seconds * steps)
-        print(f"{label:<52} {seconds * 1e6:13.2f} {per_minute:14.2f} {base / seconds:12.1f}")
-    print(
-        f"state-space fit ([solver] radiation = 'state-space', default tolerance): "
-        f"{fit.states} states, frequency-response error {fit.error:.2e}, "
-        f"kernel error {fit.kernel_error:.2e}"
-    )
+        print(f"{label:<60} {seconds * 1e6:13.2f} {per_minute:14.2f} {base / seconds:12.1f}")
+    for memory, fit in fits:
+        print(
+            f"state-space fit of the {memory:g} s kernel (default tolerance): {fit.states} "
+            f"states, frequency-response error {fit.error:.2e}, kernel error "
+            f"{fit.kernel_error:.2e}"
+        )
 
 
 if __name__ == "__main__":
