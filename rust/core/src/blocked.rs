@@ -23,7 +23,7 @@
 //! values.
 
 use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatMut, MatRef, Par};
+use faer::{Accum, MatMut, MatRef, Par};
 
 #[derive(Debug, Clone)]
 pub(crate) struct BlockedSum {
@@ -37,9 +37,9 @@ pub(crate) struct BlockedSum {
     buffer: Vec<f64>,
     capacity: usize,
     newest: usize,
-    /// Known-velocity part of the current block's histories, `n x (cols block)`,
-    /// column `c`'s from column `c block` on.
-    known: Mat<f64>,
+    /// Known-velocity part of the current block's histories, column-major
+    /// `n x (cols block)`, column `c`'s from column `c block` on.
+    known: Vec<f64>,
     /// Position of the next step within the block.
     in_block: usize,
 }
@@ -76,7 +76,7 @@ impl BlockedSum {
             buffer: vec![0.0; cols * capacity * n],
             capacity,
             newest: lags - 1,
-            known: Mat::zeros(n, cols * block),
+            known: vec![0.0; n * cols * block],
             in_block: 0,
         };
         for (c, v0) in v0.chunks_exact(n).enumerate() {
@@ -132,7 +132,11 @@ impl BlockedSum {
             );
             let kernel = MatRef::from_row_major_slice(&self.weighted, n, lags * n);
             matmul(
-                self.known.subcols_mut(c * block, block),
+                MatMut::from_column_major_slice_mut(
+                    &mut self.known[c * block * n..(c + 1) * block * n],
+                    n,
+                    block,
+                ),
                 Accum::Replace,
                 kernel,
                 windows,
@@ -151,9 +155,8 @@ impl BlockedSum {
         }
         let s = self.in_block;
         for (c, out) in out.chunks_exact_mut(n).enumerate() {
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = self.known[(i, c * self.block + s)];
-            }
+            let at = (c * self.block + s) * n;
+            out.copy_from_slice(&self.known[at..at + n]);
         }
         if s > 0 {
             // The lags into this block's own velocities, all columns at once:

@@ -76,8 +76,8 @@ fn fft_levels(weighted: &[f64], m: usize, cols: usize, partition: usize) -> Vec<
 struct Family {
     /// Group size.
     m: usize,
-    /// The DOFs of each member, in the global numbering.
-    members: Vec<Vec<usize>>,
+    /// The DOFs of each member, in the global numbering, member after member.
+    dofs: Vec<usize>,
     near: BlockedSum,
     far: Vec<PartitionedFft>,
     /// Weighted lags `W_0 .. W_L` and each member's `v_0`, kept for the
@@ -117,7 +117,7 @@ impl Family {
             .then_some((weighted, v0_members));
         Self {
             m,
-            members,
+            dofs: members.concat(),
             near,
             far,
             startup,
@@ -127,7 +127,7 @@ impl Family {
     }
 
     fn push(&mut self, v: &[f64]) {
-        for (slot, &i) in self.inputs.iter_mut().zip(self.members.iter().flatten()) {
+        for (slot, &i) in self.inputs.iter_mut().zip(&self.dofs) {
             *slot = v[i];
         }
         self.near.push(&self.inputs);
@@ -157,7 +157,7 @@ impl Family {
                 }
             }
         }
-        for (&h, &i) in self.outputs.iter().zip(self.members.iter().flatten()) {
+        for (&h, &i) in self.outputs.iter().zip(&self.dofs) {
             out[i] = h;
         }
     }
@@ -326,13 +326,13 @@ impl MemoryConvolution {
     pub fn group_sizes(&self) -> Vec<usize> {
         self.families
             .iter()
-            .flat_map(|f| f.members.iter().map(|d| d.len()))
+            .flat_map(|f| std::iter::repeat_n(f.m, f.dofs.len() / f.m))
             .collect()
     }
 
     /// Number of groups in each family of identical groups.
     pub fn family_sizes(&self) -> Vec<usize> {
-        self.families.iter().map(|f| f.members.len()).collect()
+        self.families.iter().map(|f| f.dofs.len() / f.m).collect()
     }
 
     /// Records the velocity of the step just taken as the newest sample.

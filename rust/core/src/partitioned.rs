@@ -49,6 +49,8 @@ pub(crate) struct PartitionedFft {
     forward: Arc<dyn RealToComplex<f64>>,
     inverse: Arc<dyn ComplexToReal<f64>>,
     time: Vec<f64>,
+    /// [`TILE`] inputs' (or outputs') `2 b` samples, input after input.
+    tile: Vec<f64>,
     spectrum: Vec<Complex<f64>>,
     scratch: Vec<Complex<f64>>,
 }
@@ -98,6 +100,7 @@ impl PartitionedFft {
             forward,
             inverse,
             time: vec![0.0; length],
+            tile: vec![0.0; TILE * length],
             spectrum: vec![Complex::new(0.0, 0.0); bins],
             scratch: vec![Complex::new(0.0, 0.0); scratch_len],
         };
@@ -166,26 +169,33 @@ impl PartitionedFft {
     /// Transforms the velocities of blocks `m - 2, m - 1` into the ring, then
     /// sums the partitions' products and transforms the block's histories back.
     fn start_block(&mut self, m: usize) {
-        let (n, cols, size, bins, padded) = (self.n, self.cols, self.size, self.bins, self.padded);
-        let length = 2 * size;
+        let (n, size, bins, padded) = (self.n, self.size, self.bins, self.padded);
+        let (length, width) = (2 * size, self.cols * self.n);
         if m >= 1 {
             // Z_{m-1}: samples (m - 2) b .. m b - 1; those before t = 0 were never written.
             let slot = (m - 1) % self.partitions;
             let first = (m % 2) * size;
-            let width = cols * n;
-            for j in 0..n {
-                for c in 0..cols {
-                    // `time[r]` is sample `(first + r) mod length` of `(j, c)`.
-                    let (newer, older) = self.time.split_at_mut(length - first);
-                    let sample = |s: usize| self.window[s * width + c * n + j];
-                    for (r, t) in newer.iter_mut().enumerate() {
-                        *t = sample(first + r);
+            for k0 in (0..width).step_by(TILE) {
+                // Inputs `k = c n + j`, a tile at a time: each sample's `TILE`
+                // values are one run of the window. `tile[q]` gets input
+                // `k0 + q`'s sample `(first + r) mod length` at `r`.
+                let tile = (width - k0).min(TILE);
+                for (r, s) in (first..length).chain(0..first).enumerate() {
+                    let row = &self.window[s * width + k0..s * width + k0 + tile];
+                    for (q, &value) in row.iter().enumerate() {
+                        self.tile[q * length + r] = value;
                     }
-                    for (r, t) in older.iter_mut().enumerate() {
-                        *t = sample(r);
-                    }
-                    self.transform_time();
-                    let at = ((slot * n + j) * cols + c) * padded;
+                }
+                for q in 0..tile {
+                    let (c, j) = ((k0 + q) / n, (k0 + q) % n);
+                    self.forward
+                        .process_with_scratch(
+                            &mut self.tile[q * length..(q + 1) * length],
+                            &mut self.spectrum,
+                            &mut self.scratch,
+                        )
+                        .expect("buffer lengths are set at construction");
+                    let at = ((slot * n + j) * self.cols + c) * padded;
                     for (k, z) in self.spectrum.iter().enumerate() {
                         self.z_re[at + k] = z.re;
                         self.z_im[at + k] = z.im;
@@ -194,9 +204,12 @@ impl PartitionedFft {
             }
         }
         self.accumulate(m);
-        for i in 0..n {
-            for c in 0..cols {
-                let a = (i * cols + c) * padded;
+        for k0 in (0..width).step_by(TILE) {
+            // Outputs `k = c n + i`, a tile at a time, written a step's run at a time.
+            let tile = (width - k0).min(TILE);
+            for q in 0..tile {
+                let (c, i) = ((k0 + q) / n, (k0 + q) % n);
+                let a = (i * self.cols + c) * padded;
                 for (k, value) in self.spectrum.iter_mut().enumerate() {
                     *value = Complex::new(self.acc_re[a + k], self.acc_im[a + k]);
                 }
@@ -204,17 +217,27 @@ impl PartitionedFft {
                 self.spectrum[0].im = 0.0;
                 self.spectrum[bins - 1].im = 0.0;
                 self.inverse
-                    .process_with_scratch(&mut self.spectrum, &mut self.time, &mut self.scratch)
+                    .process_with_scratch(
+                        &mut self.spectrum,
+                        &mut self.tile[q * length..(q + 1) * length],
+                        &mut self.scratch,
+                    )
                     .expect("buffer lengths are set at construction");
-                let (width, at) = (cols * n, c * n + i);
-                for (r, &h) in self.time[size..].iter().enumerate() {
-                    self.out[r * width + at] = h;
+            }
+            for r in 0..size {
+                let row = &mut self.out[r * width + k0..r * width + k0 + tile];
+                for (q, h) in row.iter_mut().enumerate() {
+                    *h = self.tile[q * length + size + r];
                 }
             }
         }
         self.block = Some(m);
     }
 }
+
+/// Inputs (and outputs) transformed together at a block's start, so that a
+/// sample's values for all of them are one run of the window.
+const TILE: usize = 8;
 
 /// Width of the chunks of frequency bins the products are accumulated in.
 const LANES: usize = 8;
