@@ -3,27 +3,31 @@
 //!
 //! Layout: lags `k = 1 .. L` are stored as one row-major `n x (L n)` matrix in
 //! *reversed* lag order (column block `L - k` holds `W_k`), and the past
-//! velocities oldest-first in a flat buffer, so the history of a step is one
-//! matrix-vector product of the kernel with the last `L` velocities.
+//! velocities oldest-first, so the history of a step is the kernel times the
+//! last `L` velocities.
 //!
 //! Streaming the whole kernel every step is bound by memory bandwidth, so the
 //! steps are taken in blocks of `b`. At the start of a block, the part of the
-//! next `b` histories that uses velocities already known is one matrix-matrix
-//! product (the `b` windows are overlapping columns of the buffer, with the
-//! not-yet-known slots zeroed): the kernel is read once per block, not once
-//! per step. Within the block, each step adds the few lags that reach into the
-//! block's own new velocities. The sum is the same, exact to round-off; only
-//! the order of the additions differs. `b = 1` is the plain direct sum.
+//! next `b` histories that uses velocities already known is one pass over the
+//! kernel (the `b` windows overlap in the buffer, with the not-yet-known slots
+//! zeroed): the kernel is read once per block, not once per step. Within the
+//! block, each step adds the few lags that reach into the block's own new
+//! velocities. The sum is the same, exact to round-off; only the order of the
+//! additions differs. `b = 1` is the plain direct sum.
 //!
 //! Several inputs with the same kernel (identical modules, and the seeds of a
-//! lock-step group) are its columns: the kernel is stored once and read for
-//! all of them, a block's known part one product per column and a step's
-//! lags into its own block one product for all the columns. A column's sums
-//! depend on the number of columns (the products' shapes), not on the others'
-//! values.
+//! lock-step group) are its columns, [`LANES`] of them side by side in a
+//! vector: each kernel entry is broadcast once for all of them. A column's
+//! sums are a fixed sequence of fused multiply-adds in lag order, its own and
+//! the same whatever the other columns hold or how many there are.
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
+use crate::simd::{LANES, Lanes};
+
+/// Most steps of a block whose known parts are summed together (their
+/// windows' vectors loaded once for [`ROWS`] broadcasts).
+const STEPS: usize = 8;
+/// Kernel rows summed together.
+const ROWS: usize = 2;
 
 #[derive(Debug, Clone)]
 pub(crate) struct BlockedSum {
@@ -31,17 +35,25 @@ pub(crate) struct BlockedSum {
     cols: usize,
     lags: usize,
     block: usize,
-    /// `W_k` in reversed lag order, row-major `n x (lags n)`.
+    /// Steps summed together: [`STEPS`], or the power of two at least `block`.
+    tile: usize,
+    /// `block` rounded up to whole tiles (the extra steps' sums are not used).
+    steps: usize,
+    /// `W_k` in reversed lag order, row-major `rows x (lags n)` with `n` rounded
+    /// up to whole [`ROWS`] (the extra rows zero).
     weighted: Vec<f64>,
-    /// Per column, `capacity` velocities oldest-first; slot `newest` holds the latest one.
-    buffer: Vec<f64>,
+    rows: usize,
+    /// Per vector of [`LANES`] columns, `capacity` samples of `n` velocities,
+    /// oldest-first: `[(g capacity + t) n + j]`; slot `newest` holds the latest one.
+    buffer: Vec<Lanes>,
     capacity: usize,
     newest: usize,
-    /// Known-velocity part of the current block's histories, column-major
-    /// `n x (cols block)`, column `c`'s from column `c block` on.
-    known: Vec<f64>,
+    /// Known-velocity part of the current block's histories: `[(g steps + s) rows + i]`.
+    known: Vec<Lanes>,
     /// Position of the next step within the block.
     in_block: usize,
+    /// A step's histories of one vector of columns, `rows` of them.
+    sums: Vec<Lanes>,
 }
 
 impl BlockedSum {
@@ -58,7 +70,10 @@ impl BlockedSum {
     ) -> Self {
         assert!(lags >= 1 && weighted.len() == lags * n * n && v0.len() == cols * n);
         let block = block.clamp(1, lags);
-        let mut reversed = vec![0.0; n * lags * n];
+        let tile = block.next_power_of_two().min(STEPS);
+        let steps = block.next_multiple_of(tile);
+        let rows = n.next_multiple_of(ROWS);
+        let mut reversed = vec![0.0; rows * lags * n];
         for k in 1..=lags {
             let lag = &weighted[(k - 1) * n * n..k * n * n];
             for i in 0..n {
@@ -66,82 +81,92 @@ impl BlockedSum {
                     .copy_from_slice(&lag[i * n..(i + 1) * n]);
             }
         }
-        let capacity = 3 * lags + 2 * block;
+        // A block's windows reach `steps` samples past the newest.
+        let capacity = 3 * lags + 2 * steps;
+        let vectors = cols.div_ceil(LANES);
         let mut sum = Self {
             n,
             cols,
             lags,
             block,
+            tile,
+            steps,
             weighted: reversed,
-            buffer: vec![0.0; cols * capacity * n],
+            rows,
+            buffer: vec![Lanes::ZERO; vectors * capacity * n],
             capacity,
             newest: lags - 1,
-            known: vec![0.0; n * cols * block],
+            known: vec![Lanes::ZERO; vectors * steps * rows],
             in_block: 0,
+            sums: vec![Lanes::ZERO; rows],
         };
-        for (c, v0) in v0.chunks_exact(n).enumerate() {
-            sum.column_mut(c)[(lags - 1) * n..lags * n].copy_from_slice(v0);
-        }
+        sum.write(lags - 1, v0);
         sum
     }
 
-    fn column_mut(&mut self, c: usize) -> &mut [f64] {
-        let size = self.capacity * self.n;
-        &mut self.buffer[c * size..(c + 1) * size]
+    /// `v[c n + j]` into sample slot `t` of every column.
+    fn write(&mut self, t: usize, v: &[f64]) {
+        let (n, capacity) = (self.n, self.capacity);
+        for (c, v) in v.chunks_exact(n).enumerate() {
+            let at = ((c / LANES) * capacity + t) * n;
+            for (slot, &value) in self.buffer[at..at + n].iter_mut().zip(v) {
+                slot.0[c % LANES] = value;
+            }
+        }
     }
 
     /// Records the newest velocities, `v[c n + j]` for column `c` (the buffer
     /// is compacted when full).
     pub(crate) fn push(&mut self, v: &[f64]) {
-        let (n, lags, newest) = (self.n, self.lags, self.newest);
-        let full = newest + 1 + self.block >= self.capacity;
-        for (c, v) in v.chunks_exact(n).enumerate() {
-            let column = self.column_mut(c);
-            let mut at = newest + 1;
-            if full {
-                // Keep the last `lags` velocities, at the front; a block in
-                // progress needs only the last `block <= lags` of them.
+        let (n, lags, newest, capacity) = (self.n, self.lags, self.newest, self.capacity);
+        let mut at = newest + 1;
+        if newest + 1 + self.steps >= capacity {
+            // Keep the last `lags` velocities, at the front; a block in
+            // progress needs only the last `block <= lags` of them.
+            for column in self.buffer.chunks_exact_mut(capacity * n) {
                 column.copy_within((newest + 1 - lags) * n..(newest + 1) * n, 0);
-                at = lags;
             }
-            column[at * n..(at + 1) * n].copy_from_slice(v);
+            at = lags;
         }
-        self.newest = if full { lags } else { newest + 1 };
-    }
-
-    /// The kernel's last `count` column blocks: lags `count` down to 1.
-    fn newest_lags(&self, count: usize) -> MatRef<'_, f64> {
-        let n = self.n;
-        let all = MatRef::from_row_major_slice(&self.weighted, n, self.lags * n);
-        all.subcols((self.lags - count) * n, count * n)
+        self.write(at, v);
+        self.newest = at;
     }
 
     /// Starts a block: the histories of its steps from the velocities known now.
     fn start_block(&mut self) {
         let (n, lags, block, newest) = (self.n, self.lags, self.block, self.newest);
-        let size = self.capacity * n;
-        for c in 0..self.cols {
-            // `push` keeps `block` free slots after the newest velocity.
-            let column = &mut self.buffer[c * size..(c + 1) * size];
-            column[(newest + 1) * n..(newest + block) * n].fill(0.0);
-            let windows = MatRef::from_column_major_slice_with_stride(
-                &column[(newest + 1 - lags) * n..],
-                lags * n,
-                block,
-                n,
-            );
-            let kernel = MatRef::from_row_major_slice(&self.weighted, n, lags * n);
-            matmul(
-                MatMut::from_column_major_slice_mut(
-                    &mut self.known[c * block * n..(c + 1) * block * n],
-                    n,
-                    block,
-                ),
-                Accum::Replace,
-                kernel,
-                windows,
-                1.0,
-                Par::Seq,
+        let (capacity, steps, rows) = (self.capacity, self.steps, self.rows);
+        let width = lags * n;
+        for (column, known) in self
+            .buffer
+            .chunks_exact_mut(capacity * n)
+            .zip(self.known.chunks_exact_mut(steps * rows))
+        {
+            // `push` keeps `steps` free slots after the newest velocity.
+            column[(newest + 1) * n..(newest + block) * n].fill(Lanes::ZERO);
+            let windows = &column[(newest + 1 - lags) * n..];
+            crate::simd::widest(
+                #[inline(always)]
+                || {
+                    for first in (0..steps).step_by(self.tile) {
+                        for top in (0..rows).step_by(ROWS) {
+                            let kernel = &self.weighted[top * width..(top + ROWS) * width];
+                            let windows = &windows[first * n..];
+                            let mut store = |sums: &[[Lanes; ROWS]]| {
+                                for (s, sums) in sums.iter().enumerate() {
+                                    let at = (first + s) * rows + top;
+                                    known[at..at + ROWS].copy_from_slice(sums);
+                                }
+                            };
+                            match self.tile {
+                                8 => store(&eight_known_sums(kernel, width, windows, n)),
+                                4 => store(&known_sums::<4>(kernel, width, windows, n)),
+                                2 => store(&known_sums::<2>(kernel, width, windows, n)),
+                                _ => store(&known_sums::<1>(kernel, width, windows, n)),
+                            }
+                        }
+                    }
+                },
             );
         }
     }
@@ -149,34 +174,187 @@ impl BlockedSum {
     /// Writes the histories `h_t` into `out[c n + i]`, `t` the number of
     /// velocities pushed (`v0` included); call once per step, before the next push.
     pub(crate) fn history(&mut self, out: &mut [f64]) {
-        let (n, newest) = (self.n, self.newest);
+        let (n, lags, newest, capacity) = (self.n, self.lags, self.newest, self.capacity);
         if self.in_block == 0 {
             self.start_block();
         }
-        let s = self.in_block;
-        for (c, out) in out.chunks_exact_mut(n).enumerate() {
-            let at = (c * self.block + s) * n;
-            out.copy_from_slice(&self.known[at..at + n]);
-        }
-        if s > 0 {
-            // The lags into this block's own velocities, all columns at once:
-            // their last `s` velocities are a column a `capacity n` apart.
-            let stride = self.capacity * n;
-            let recent = MatRef::from_column_major_slice_with_stride(
-                &self.buffer[(newest + 1 - s) * n..],
-                s * n,
-                self.cols,
-                stride,
+        let (s, steps, rows) = (self.in_block, self.steps, self.rows);
+        // The lags into this block's own velocities: the kernel's last `s`
+        // column blocks (lags `s` down to 1) times the last `s` velocities.
+        let (from, count) = ((lags - s) * n, s * n);
+        for (g, (column, known)) in self
+            .buffer
+            .chunks_exact(capacity * n)
+            .zip(self.known.chunks_exact(steps * rows))
+            .enumerate()
+        {
+            let recent = &column[(newest + 1 - s) * n..(newest + 1) * n];
+            let sums = &mut self.sums;
+            crate::simd::widest(
+                #[inline(always)]
+                || {
+                    // Two rows' chains at a time.
+                    for top in (0..rows).step_by(ROWS) {
+                        let at = |i: usize| &self.weighted[i * lags * n + from..][..count];
+                        let (mut h0, mut h1) = (known[s * rows + top], known[s * rows + top + 1]);
+                        for ((&w0, &w1), &v) in at(top).iter().zip(at(top + 1)).zip(recent) {
+                            h0 = Lanes::splat(w0).mul_add(v, h0);
+                            h1 = Lanes::splat(w1).mul_add(v, h1);
+                        }
+                        sums[top..top + ROWS].copy_from_slice(&[h0, h1]);
+                    }
+                },
             );
-            matmul(
-                MatMut::from_column_major_slice_mut(out, n, self.cols),
-                Accum::Add,
-                self.newest_lags(s),
-                recent,
-                1.0,
-                Par::Seq,
-            );
+            for l in 0..LANES.min(self.cols - g * LANES) {
+                let c = g * LANES + l;
+                for (i, o) in out[c * n..(c + 1) * n].iter_mut().enumerate() {
+                    *o = sums[i].0[l];
+                }
+            }
         }
         self.in_block = (s + 1) % self.block;
+    }
+}
+
+/// The known parts of `S` consecutive steps for [`ROWS`] kernel rows:
+/// `sums[s][r] = sum_k kernel[r][k] windows[s n + k]` over the `width` lags'
+/// entries in order, one fused multiply-add each. Call it inside
+/// [`crate::simd::widest`]. For short blocks; [`eight_known_sums`] is the
+/// same for `S = 8` with its sixteen sums in named registers (an array of them
+/// is kept on the stack, at 2.5 times the time).
+#[inline(always)]
+fn known_sums<const S: usize>(
+    kernel: &[f64],
+    width: usize,
+    windows: &[Lanes],
+    n: usize,
+) -> [[Lanes; ROWS]; S] {
+    let (top, bottom) = (&kernel[..width], &kernel[width..2 * width]);
+    let windows = &windows[..width + (S - 1) * n];
+    let mut sums = [[Lanes::ZERO; ROWS]; S];
+    for (k, (&t, &b)) in top.iter().zip(bottom).enumerate() {
+        let (t, b) = (Lanes::splat(t), Lanes::splat(b));
+        for (s, [a, c]) in sums.iter_mut().enumerate() {
+            let v = windows[s * n + k];
+            *a = t.mul_add(v, *a);
+            *c = b.mul_add(v, *c);
+        }
+    }
+    sums
+}
+
+/// [`known_sums`] of 8 steps.
+#[inline(always)]
+fn eight_known_sums(
+    kernel: &[f64],
+    width: usize,
+    windows: &[Lanes],
+    n: usize,
+) -> [[Lanes; ROWS]; 8] {
+    let (top, bottom) = (&kernel[..width], &kernel[width..2 * width]);
+    let windows = &windows[..width + 7 * n];
+    let z = Lanes::ZERO;
+    let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) = (z, z, z, z, z, z, z, z);
+    let (mut b0, mut b1, mut b2, mut b3, mut b4, mut b5, mut b6, mut b7) = (z, z, z, z, z, z, z, z);
+    for (k, (&t, &b)) in top.iter().zip(bottom).enumerate() {
+        let (t, b) = (Lanes::splat(t), Lanes::splat(b));
+        let v = |s: usize| windows[s * n + k];
+        a0 = t.mul_add(v(0), a0);
+        b0 = b.mul_add(v(0), b0);
+        a1 = t.mul_add(v(1), a1);
+        b1 = b.mul_add(v(1), b1);
+        a2 = t.mul_add(v(2), a2);
+        b2 = b.mul_add(v(2), b2);
+        a3 = t.mul_add(v(3), a3);
+        b3 = b.mul_add(v(3), b3);
+        a4 = t.mul_add(v(4), a4);
+        b4 = b.mul_add(v(4), b4);
+        a5 = t.mul_add(v(5), a5);
+        b5 = b.mul_add(v(5), b5);
+        a6 = t.mul_add(v(6), a6);
+        b6 = b.mul_add(v(6), b6);
+        a7 = t.mul_add(v(7), a7);
+        b7 = b.mul_add(v(7), b7);
+    }
+    [
+        [a0, b0],
+        [a1, b1],
+        [a2, b2],
+        [a3, b3],
+        [a4, b4],
+        [a5, b5],
+        [a6, b6],
+        [a7, b7],
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `(lags, n, n)` weights, `steps` velocities of `cols` columns and `v0`.
+    fn case(lags: usize, n: usize, cols: usize, steps: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+        let weighted = (0..lags * n * n)
+            .map(|k| ((k * 7 % 11) as f64 - 5.0) * (-0.05 * (k / (n * n)) as f64).exp())
+            .collect();
+        let velocities = (0..=steps)
+            .map(|t| {
+                (0..cols * n)
+                    .map(|k| (0.3 * t as f64 + 1.7 * k as f64).sin())
+                    .collect()
+            })
+            .collect();
+        (weighted, velocities)
+    }
+
+    #[test]
+    fn blocks_give_the_direct_sum_and_each_column_its_own_bits() {
+        // Odd n (a padded row), a partial vector of columns, a block that is not
+        // a whole number of summed steps, and compactions of the buffer.
+        let (lags, n, cols, steps) = (20, 3, 11, 90);
+        let (weighted, velocities) = case(lags, n, cols, steps);
+        for block in [1, 2, 3, 5, 16] {
+            check_blocks(&weighted, &velocities, (lags, n, cols, block));
+        }
+    }
+
+    fn check_blocks(
+        weighted: &[f64],
+        velocities: &[Vec<f64>],
+        (lags, n, cols, block): (usize, usize, usize, usize),
+    ) {
+        let steps = velocities.len() - 1;
+        let mut all = BlockedSum::new(weighted, lags, n, cols, block, &velocities[0]);
+        let mut alone: Vec<BlockedSum> = (0..cols)
+            .map(|c| BlockedSum::new(weighted, lags, n, 1, block, &velocities[0][c * n..][..n]))
+            .collect();
+        let mut out = vec![0.0; cols * n];
+        for t in 1..=steps {
+            all.history(&mut out);
+            for c in 0..cols {
+                for i in 0..n {
+                    let mut direct = 0.0;
+                    for k in 1..=lags.min(t) {
+                        let v = &velocities[t - k][c * n..(c + 1) * n];
+                        let row = &weighted[(k - 1) * n * n + i * n..][..n];
+                        direct += row.iter().zip(v).map(|(w, v)| w * v).sum::<f64>();
+                    }
+                    let got = out[c * n + i];
+                    assert!(
+                        (got - direct).abs() <= 1e-13 * (1.0 + direct.abs()),
+                        "t {t} c {c} i {i}: {got} vs {direct}"
+                    );
+                }
+                let mut own = vec![0.0; n];
+                alone[c].history(&mut own);
+                assert_eq!(
+                    own,
+                    out[c * n..(c + 1) * n],
+                    "t {t} c {c}: alone and together"
+                );
+                alone[c].push(&velocities[t][c * n..(c + 1) * n]);
+            }
+            all.push(&velocities[t]);
+        }
     }
 }

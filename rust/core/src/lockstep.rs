@@ -198,9 +198,8 @@ impl<'s> Group<'s> {
 
     /// Advances every seed one step to `t + dt` under the external force
     /// `f_next` at `t + dt` (N, a seed a lane), lane by lane the arithmetic of
-    /// [`crate::stepper::Stepper::step`] (to round-off with a memory: see
-    /// [`MemoryConvolution::for_seeds`] and the state-space `SeedRotations`);
-    /// returns which lanes are finite. Call it inside [`crate::simd::widest`].
+    /// [`crate::stepper::Stepper::step`] (to round-off with a state-space
+    /// memory, see `SeedRotations`); returns which lanes are finite. Call it inside [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
         let n = self.n;
@@ -318,10 +317,9 @@ mod tests {
         // Newmark and generalized-alpha (R_{n+1} from dt K_0 / 2), the
         // state-space memory, the convolution by FFT far lags and blocked;
         // bitwise but for the state-space rotations, stepped a pass of
-        // several steps at a time (to round-off, see SeedRotations).
-        // (This kernel's near-lag products, one seed's and the group's, take
-        // the same faer kernel; with other shapes a convolution lane equals its
-        // Stepper to round-off only, see MemoryConvolution::for_seeds.)
+        // several steps at a time (to round-off, see SeedRotations). A
+        // convolution column's sums are its own whatever the other columns
+        // (see blocked.rs), so a convolution lane is bitwise its Stepper.
         let (dt, lags) = (0.05, 300);
         let k = kernel(lags, dt);
         let (a, b, c, q) = fit();

@@ -19,7 +19,7 @@
 //!   own, and groups with identical kernels (identical modules) form one family
 //!   whose far lags are convolved together;
 //! * the near lags by a blocked direct sum (`blocked.rs`): the kernel is
-//!   read once per block of steps, as one matrix-matrix product;
+//!   read once per block of steps, each entry broadcast to a vector of columns;
 //! * the far lags, for long memories, by uniformly partitioned FFT convolution
 //!   (`partitioned.rs`): per step about `4 n^2 L / b` multiply-adds for
 //!   partitions of `b` lags instead of `n^2 L`.
@@ -246,10 +246,9 @@ impl MemoryConvolution {
     /// identical groups taken for every seed. Each family's kernel (near lags)
     /// and spectra (far lags) are then read once for all the seeds, the FFT
     /// products of a frequency bin going over all the columns at once; each
-    /// column's arithmetic is its own, and the same for any values of the
-    /// others: a seed's memory is bitwise the same in any group of as many
-    /// seeds. The near lags' products have the group's shapes, so it equals a
-    /// memory of its own ([`MemoryConvolution::new`]) to round-off, not bitwise.
+    /// column's arithmetic is its own, the same for any values or number of
+    /// the others: a seed's memory is bitwise the same in any group, and the
+    /// same as a memory of its own ([`MemoryConvolution::new`]).
     pub(crate) fn for_seeds(
         kernel: &[f64],
         n_lags: usize,
