@@ -51,7 +51,8 @@ def test_a_fit_is_read_back_from_the_cache_bit_for_bit(cache_folder, monkeypatch
     # another tolerance is another entry
     monkeypatch.setattr(SIMULATE, "fit_kernel", fit_kernel)
     scenario.solver["state_space_tolerance"] = 1e-2
-    radiation_fit(scenario, kernel)
+    with pytest.warns(UserWarning, match="passivity correction"):  # coarse: 2.9%
+        radiation_fit(scenario, kernel)
     assert len(list(cache_folder.glob("statespace-*.npz"))) == 2 and entry.exists()
 
 

@@ -308,10 +308,13 @@ def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     short_memory.solver["memory"] = 60.0
     with pytest.warns(UserWarning, match="60-s memory is not passive"):
         montecarlo(short_memory, 1, duration=1800.0, progress=False)
-    # The shipped 120 s is passive enough, and so is a passive state-space fit of
-    # the 60 s: no warning (warnings are errors here).
+    # The shipped 120 s is passive enough: no warning (warnings are errors here;
+    # test_statespace.py runs its state-space fit, corrected by 0.3%, the same way).
     data = montecarlo(paper.without_impacts(), 1, duration=1800.0, progress=False)
     assert np.all(np.isfinite(data["std"].values))
+    # A passive fit of the 60 s cannot grow, but its correction (1.3%) takes it away
+    # from the convolution (its loads 8.7% RMS off, benches/state_space_accuracy.py).
     short_memory.solver["radiation"] = "state-space"
-    fitted = montecarlo(short_memory, 1, duration=1800.0, progress=False)
+    with pytest.warns(UserWarning, match=r"passivity correction moved the fit by 1\.3%"):
+        fitted = montecarlo(short_memory, 1, duration=1800.0, progress=False)
     assert fitted.attrs["radiation"] == "state-space"

@@ -75,6 +75,7 @@ def test_a_memory_no_residue_correction_makes_passive_is_refused_naming_the_key(
 
     monkeypatch.setattr(sys.modules["vlfs.simulate"], "fit_kernel", unfixable)
     monkeypatch.setattr(sys.modules["vlfs.simulate"], "_FITS", {})
+    monkeypatch.setenv("VLFS_CACHE_DIR", "off")  # an earlier test's fit is not read back
     scenario = paper(0.0, "state-space")
     kernel = model_arrays(scenario.structure(), scenario)["kernel"]
     with pytest.raises(InputError, match=r"paper.toml: \[solver\] state_space_passive: no corr"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import warnings
 from typing import Any
 
 import numpy as np
@@ -89,10 +90,16 @@ def model_arrays(structure: Structure, scenario: Scenario) -> dict[str, Any]:
 _FITS: dict[bytes, StateSpace] = {}
 
 
+#: A fit whose passivity correction moves an entry by more than this fraction of
+#: its peak is warned about (:func:`radiation_fit`).
+CORRECTION_WARNING = 1e-2
+
+
 def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
     """The state-space fit of ``kernel`` (the engine's, on the free DOFs) when
     ``[solver] radiation = "state-space"``, to ``state_space_tolerance``, made passive
-    unless ``state_space_passive = false``; else ``None``. The last fits are kept,
+    unless ``state_space_passive = false``; else ``None``; warns when the passivity
+    correction exceeds ``CORRECTION_WARNING``. The last fits are kept,
     so the cases of a campaign fit once, and each is stored in :mod:`vlfs.cache`
     (a fit is the same in every run), so later runs do not fit again."""
     solver = scenario.solver
@@ -130,7 +137,18 @@ def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
         if len(_FITS) >= 4:
             _FITS.pop(next(iter(_FITS)))
         _FITS[key] = fit
-    return _FITS[key]
+    fit = _FITS[key]
+    if fit.correction > CORRECTION_WARNING:
+        warnings.warn(
+            f'{scenario.source}: [solver] radiation = "state-space": the passivity '
+            f"correction moved the fit by {fit.correction:.1%} of an entry's peak, so its "
+            "loads may be several times that off the convolution's (on the paper's example "
+            "at 60 s of memory, 1.3% left them 8.7% RMS off; at its 120 s, 0.3% and 0.8%). "
+            "The kernel may be cut where it is far from passive (lengthen [solver] memory; "
+            "HydroDB.kernel_report) or state_space_tolerance coarse",
+            stacklevel=3,
+        )
+    return fit
 
 
 def radiation_attributes(scenario: Scenario, fit: StateSpace | None) -> dict[str, Any]:
