@@ -13,7 +13,11 @@ import numpy as np
 import vlfs
 
 LONG_RUN = """
+import signal
 import numpy as np, vlfs
+# Python keeps SIGINT ignored if it started so (a test runner launched in the
+# background by a non-interactive shell): take Ctrl-C as a user's terminal does.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 n, lags, steps = 30, 1201, 200_000
 kernel = np.full((lags, n, n), 1e-3)  # dense: one 30-DOF group
 print("started", flush=True)
