@@ -11,8 +11,8 @@
 //! history once ([`Schedule::offset`]), each seed also gets the statistics of
 //! its outputs with the offset added, at the cost of the statistics alone.
 //!
-//! Seeds run in lock-step groups of [`GROUP`] on the threads
-//! ([`crate::lockstep`]): the seeds are dealt into groups in order, the last
+//! Seeds run in lock-step groups of 8 (`GROUP`) on the threads (the crate's
+//! `lockstep` module): the seeds are dealt into groups in order, the last
 //! one padded with inert seeds, and each group runs on one thread from start
 //! to end, every shared coefficient read once a step for its seeds. A seed's
 //! arithmetic is its own lane, in a fixed order, so its result is bitwise the
@@ -446,7 +446,7 @@ pub fn run_seed(
     outcome.pop().unwrap_or(Err(Error::Cancelled))
 }
 
-/// Runs every seed in lock-step groups of [`GROUP`] (the seeds in order, the
+/// Runs every seed in lock-step groups of 8 (`GROUP`; the seeds in order, the
 /// last group padded) on `threads` threads (at least one); `done` counts
 /// seeds as they end, and setting `cancel` stops the campaign early (the
 /// seeds not finished then come back as [`Error::Cancelled`]).

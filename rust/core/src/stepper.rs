@@ -16,7 +16,7 @@
 //! triangular solves on a 30-DOF system cost more than the whole product).
 //! Newmark's method (`alpha_m = alpha_f = 0`) takes it in predictor form,
 //! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | B_e] [x~; v~]`, `n x 3n`
-//! (see [`Update`]). Nothing is allocated per step.
+//! (see `Update`). Nothing is allocated per step.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{Llt, PartialPivLu, Solve};
