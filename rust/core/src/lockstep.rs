@@ -199,7 +199,8 @@ impl<'s> Group<'s> {
     /// Advances every seed one step to `t + dt` under the external force
     /// `f_next` at `t + dt` (N, a seed a lane), lane by lane the arithmetic of
     /// [`crate::stepper::Stepper::step`] (to round-off with a state-space
-    /// memory, see `SeedRotations`); returns which lanes are finite. Call it inside [`crate::simd::widest`].
+    /// memory, see `SeedRotations`); returns which lanes are finite. Call it
+    /// inside [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
         let n = self.n;
