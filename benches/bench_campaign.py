@@ -90,12 +90,12 @@ def reference_rate(scenario: Scenario, duration: float) -> float:
     the first 1200 timed apart from the start-up)."""
 
     def run(length: float) -> float:
-        scenario.time["duration"] = length
-        structure = scenario.structure()
-        campaign = _Campaign(scenario, length)
+        case = scenario.with_keys(time={"duration": length})
+        structure = case.structure()
+        campaign = _Campaign(case, length)
         t = np.arange(campaign.n_steps) * campaign.dt
         start = time.perf_counter()
-        force = wave_force(structure, scenario, t)[:, structure.free]
+        force = wave_force(structure, case, t)[:, structure.free]
         model = dict(campaign.model)
         vlfs.reference.solve_cummins(
             model.pop("mass"),
@@ -108,14 +108,13 @@ def reference_rate(scenario: Scenario, duration: float) -> float:
         return time.perf_counter() - start
 
     short, long = run(61.0), run(61.0 + duration)
-    return (long - short) / round(duration / scenario.time["dt"])
+    return (long - short) / round(duration / scenario.time.dt)
 
 
 def paper_case(memory: float, impacts: bool = False) -> Scenario:
     """examples/paper.toml at 0 deg, with ``memory`` s of radiation memory, waves
     only unless ``impacts``."""
-    scenario = Scenario.from_toml(PAPER).with_heading(0.0)
-    scenario.solver["memory"] = memory
+    scenario = Scenario.from_toml(PAPER).with_heading(0.0).with_keys(solver={"memory": memory})
     return scenario if impacts else scenario.without_impacts()
 
 
@@ -169,8 +168,7 @@ def main() -> None:
     cases = dict.fromkeys([label for label, _ in variants], campaign)
     fits = []
     for memory in args.state_space_memory:
-        fitted = paper_case(memory)
-        fitted.solver["radiation"] = "state-space"
+        fitted = paper_case(memory).with_keys(solver={"radiation": "state-space"})
         fitted_campaign = _Campaign(fitted, args.measure)
         label = f"Rust state-space ({memory:g} s, {fitted_campaign.fit.states} states)"
         variants.append((label, {}))

@@ -27,8 +27,7 @@ SEEDS = [0, 1]
 def loads(heading: float, memory: float, radiation: str, duration: float) -> np.ndarray:
     """Connector loads (seed, time, connector, direction) of the paper's seas."""
     scenario = Scenario.from_toml(PAPER).with_heading(heading).without_impacts()
-    scenario.solver["memory"] = memory
-    scenario.solver["radiation"] = radiation
+    scenario = scenario.with_keys(solver={"memory": memory, "radiation": radiation})
     data = montecarlo(scenario, SEEDS, duration=duration, histories=SEEDS, progress=False)
     return data.connector_force.values
 

@@ -25,8 +25,7 @@ with warnings.catch_warnings():
         ("Newmark (average acceleration)", {"scheme": "newmark"}),
         ("generalized-alpha, rho_inf = 0.5", {"scheme": "generalized-alpha", "rho_inf": 0.5}),
     ):
-        scenario = Scenario.from_toml(Path(__file__).with_name("paper.toml")).with_heading(0.0)
-        scenario.solver.update(solver)
+        scenario = base.with_keys(solver=solver)
         runs[label] = simulate(scenario).connector_force.sel(connector="C1") / 1e6
 
 fig, axes = plt.subplots(2, 2, figsize=(12, 6), sharex=True, sharey="row", layout="constrained")

@@ -17,7 +17,7 @@ SIMULATE = sys.modules["vlfs.simulate"]
 
 def state_space(name: str) -> tuple[Scenario, np.ndarray]:
     scenario = Scenario.from_toml(HERE / "scenarios" / name)
-    scenario.solver["radiation"] = "state-space"
+    scenario = scenario.with_keys(solver={"radiation": "state-space"})
     return scenario, model_arrays(scenario.structure(), scenario)["kernel"]
 
 
@@ -50,7 +50,7 @@ def test_a_fit_is_read_back_from_the_cache_bit_for_bit(cache_folder, monkeypatch
     assert same(radiation_fit(scenario, kernel), first)
     # another tolerance is another entry
     monkeypatch.setattr(SIMULATE, "fit_kernel", fit_kernel)
-    scenario.solver["state_space_tolerance"] = 1e-2
+    scenario = scenario.with_keys(solver={"state_space_tolerance": 1e-2})
     with pytest.warns(UserWarning, match="passivity correction"):  # coarse: 2.9%
         radiation_fit(scenario, kernel)
     assert len(list(cache_folder.glob("statespace-*.npz"))) == 2 and entry.exists()

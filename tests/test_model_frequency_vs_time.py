@@ -24,10 +24,9 @@ def steady_amplitude(t: np.ndarray, signal: np.ndarray, omega: float, after: flo
 
 
 def compare(omega: float, radiation: str = "database", dt: float | None = None):
-    scenario = Scenario.from_toml(CHAIN)
-    scenario.sea["omega"] = omega
+    scenario = Scenario.from_toml(CHAIN).with_keys(sea={"omega": omega})
     if dt is not None:
-        scenario.time["dt"] = dt
+        scenario = scenario.with_keys(time={"dt": dt})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # the file's NaN low frequencies
         time_domain = simulate(scenario)

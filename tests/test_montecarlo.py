@@ -81,7 +81,7 @@ def test_campaign_seed_matches_simulate_with_the_same_waves(scenario):
     scale = np.abs(reference).max()
     assert np.max(np.abs(history - reference)) < 1e-9 * scale
     after = campaign.attrs["statistics_after_s"]
-    kept = reference[np.arange(reference.shape[0]) * scenario.time["dt"] >= after - 1e-9]
+    kept = reference[np.arange(reference.shape[0]) * scenario.time.dt >= after - 1e-9]
     np.testing.assert_allclose(
         campaign["max"].sel(case="waves", seed=2).values,
         kept.max(axis=0),
@@ -168,8 +168,7 @@ def test_corrupt_checkpoint_is_reported_not_reused(scenario, tmp_path):
     chunk.write_bytes(b"not a netcdf file")
     with pytest.raises(InputError, match="corrupt checkpoint"):
         montecarlo(scenario.without_impacts(), 2, batch=1, store=store, progress=False)
-    other = scenario.without_impacts()
-    other.time["ramp"] = 10.0
+    other = scenario.without_impacts().with_keys(time={"ramp": 10.0})
     chunk.unlink()
     montecarlo(scenario.without_impacts(), 2, batch=1, store=store, progress=False)
     with pytest.raises(InputError, match="belongs to another campaign"):
@@ -183,8 +182,7 @@ def test_bad_seed_counts(scenario, seeds):
 
 
 def test_the_explicit_cross_check_scheme_is_refused_for_campaigns(scenario):
-    explicit = scenario.without_impacts()
-    explicit.solver["scheme"] = "rk4"
+    explicit = scenario.without_impacts().with_keys(solver={"scheme": "rk4"})
     with pytest.raises(InputError, match='scheme = "rk4"'):
         montecarlo(explicit, 2, progress=False)
 
@@ -304,8 +302,7 @@ def test_a_bad_peak_count_is_named(scenario):
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     paper = Scenario.from_toml(HERE.parent / "examples" / "paper.toml").with_heading(0.0)
-    short_memory = paper.without_impacts()
-    short_memory.solver["memory"] = 60.0
+    short_memory = paper.without_impacts().with_keys(solver={"memory": 60.0})
     with pytest.warns(UserWarning, match="60-s memory is not passive"):
         montecarlo(short_memory, 1, duration=1800.0, progress=False)
     # The shipped 120 s is passive enough: no warning (warnings are errors here;
@@ -314,7 +311,7 @@ def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     assert np.all(np.isfinite(data["std"].values))
     # A passive fit of the 60 s cannot grow, but its correction (1.3%) takes it away
     # from the convolution (its loads 8.7% RMS off, benches/state_space_accuracy.py).
-    short_memory.solver["radiation"] = "state-space"
+    short_memory = short_memory.with_keys(solver={"radiation": "state-space"})
     with pytest.warns(UserWarning, match=r"passivity correction moved the fit by 1\.3%"):
         fitted = montecarlo(short_memory, 1, duration=1800.0, progress=False)
     assert fitted.attrs["radiation"] == "state-space"

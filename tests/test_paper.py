@@ -6,15 +6,14 @@ puts the peak numbers next to the paper's and explains the differences.
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
+from vlfs.load_cases import run_load_cases
 from vlfs.scenario import Scenario
 from vlfs.simulate import simulate
-from vlfs.study import run_study
 
 PAPER = Path(__file__).parents[1] / "examples" / "paper.toml"
 # The sea's 50 components reach 5 rad/s, the database 2.5 rad/s: the reader says
@@ -24,7 +23,7 @@ pytestmark = pytest.mark.filterwarnings("ignore:.*above the database's last freq
 
 @pytest.fixture(scope="module")
 def study() -> xr.Dataset:
-    return run_study(Scenario.from_toml(PAPER)).connector_force / 1e6  # MN
+    return run_load_cases(Scenario.from_toml(PAPER)).connector_force / 1e6  # MN
 
 
 def impact_part(force: xr.DataArray) -> xr.DataArray:
@@ -65,8 +64,8 @@ def ringing(force: xr.DataArray) -> float:
 
 def test_high_frequency_ringing_after_the_pulse_that_generalized_alpha_damps(study):
     scenario = Scenario.from_toml(PAPER).with_heading(0.0)
-    scenario.solver.update(scheme="generalized-alpha", rho_inf=0.5)
-    damped = run_study(scenario).connector_force.sel(heading=0.0) / 1e6
+    scenario = scenario.with_keys(solver={"scheme": "generalized-alpha", "rho_inf": 0.5})
+    damped = run_load_cases(scenario).connector_force.sel(heading=0.0) / 1e6
     for direction in ("y", "z"):
         newmark = ringing(impact_part(study.sel(heading=0.0, connector="C1", direction=direction)))
         alpha = ringing(impact_part(damped.sel(connector="C1", direction=direction)))
@@ -86,12 +85,10 @@ def test_folded_memory_tail_stops_the_unmoored_chain_drifting_away_in_a_long_sto
     # grows exponentially (e-folding in about 9 minutes); with it, it drifts slowly
     # and the connector loads stay stationary over an hour.
     base = Scenario.from_toml(PAPER).with_heading(0.0).without_impacts()
-    base.time["duration"] = 3600.0
-    base.solver["memory"] = 60.0
+    base = base.with_keys(time={"duration": 3600.0}, solver={"memory": 60.0})
     runs = {}
     for fold in (True, False):
-        scenario = copy.deepcopy(base)
-        scenario.solver["fold_memory_tail"] = fold
+        scenario = base.with_keys(solver={"fold_memory_tail": fold})
         runs[fold] = simulate(scenario)
     t = runs[True].time.values
     surge = {k: np.abs(r.motion.sel(module="M1", dof="surge").values) for k, r in runs.items()}
@@ -119,7 +116,7 @@ def test_a_three_hour_oblique_storm_on_the_shipped_example_stays_stationary():
     # 75 deg keep their first hour's level to the end (with 60 s, x and y grew by
     # 40% and 100% in the third hour: README "Long records").
     scenario = Scenario.from_toml(PAPER).with_heading(75.0).without_impacts()
-    scenario.time["duration"] = 3 * 3600.0
+    scenario = scenario.with_keys(time={"duration": 3 * 3600.0})
     data = simulate(scenario)
     t = data.time.values
     first, last = (t > 100) & (t < 3600), t > 3 * 3600.0 - 1800

@@ -24,9 +24,7 @@ WECSIM_AMPLITUDE = {"float": 0.97825, "spar": 0.12518}
 
 def heave(scheme: str, dt: float) -> np.ndarray:
     """Both bodies' heave (time, body) with ``scheme`` at ``dt``."""
-    scenario = Scenario.from_toml(SCENARIO)
-    scenario.solver["scheme"] = scheme
-    scenario.time["dt"] = dt
+    scenario = Scenario.from_toml(SCENARIO).with_keys(solver={"scheme": scheme}, time={"dt": dt})
     return simulate(scenario).motion.sel(dof="heave").values
 
 
@@ -40,8 +38,7 @@ def run():
 @pytest.fixture(scope="module")
 def implicit():
     """The case with vlfs's default scheme, Newmark."""
-    scenario = Scenario.from_toml(SCENARIO)
-    scenario.solver["scheme"] = "newmark"
+    scenario = Scenario.from_toml(SCENARIO).with_keys(solver={"scheme": "newmark"})
     return scenario, simulate(scenario)
 
 

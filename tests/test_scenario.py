@@ -20,10 +20,10 @@ def parse(text: str) -> Scenario:
 
 def test_the_chain_scenario_parses_with_its_variants():
     s = parse(TEXT)
-    assert [m["name"] for m in s.modules] == ["A", "B", "C"]
+    assert [m.name for m in s.modules] == ["A", "B", "C"]
     assert s.headings == [0.0]
     assert s.with_heading(75.0).headings == [75.0] and s.headings == [0.0]
-    assert s.without_impacts().impacts == []
+    assert s.without_impacts().impacts == ()
 
 
 @pytest.mark.parametrize(
@@ -32,14 +32,18 @@ def test_the_chain_scenario_parses_with_its_variants():
         (
             "amplitude = 1.0",
             "amplitude = 1.0\ncolour = 3",
-            "case.toml: unknown key 'colour' in [sea]",
+            "case.toml:63: unknown key 'colour' in [sea]",
         ),
         ('between = ["A", "B"]', 'between = ["A", "D"]', "unknown module 'D'"),
         ('between = ["A", "B"]', 'between = ["A", "A"]', "cannot join module 'A' to itself"),
-        ("dt = 0.05", "dt = 0.0", "case.toml: [time] dt must be > 0"),
+        ("dt = 0.05", "dt = 0.0", "case.toml:68: [time] dt must be > 0"),
         ("dt = 0.05", "dt = -0.1", "[time] dt must be > 0"),
         ("amplitude = 1.0", "amplitude = -1.0", "[sea] amplitude must be > 0"),
-        ("mass = 261799.4", 'mass = "heavy"', "[[module]] #1 mass must be a finite number"),
+        (
+            "mass = 261799.4",
+            'mass = "heavy"',
+            "case.toml:16: [[module]] #1 (A) mass must be a finite number",
+        ),
         (
             "stiffness = [2e6, 3e6, 4e6]",
             "stiffness = [2e6, 3e6]",
@@ -141,3 +145,31 @@ def test_hydro_options_that_do_not_apply_are_refused():
 def test_toml_syntax_error_names_the_file():
     with pytest.raises(InputError, match=r"^case.toml: "):
         parse("[sea\n")
+
+
+def test_messages_give_the_line_of_the_key_even_inside_a_multiline_array():
+    text = TEXT.replace(
+        "stiffness = [2e6, 3e6, 4e6]", "stiffness = [\n  2e6, # x\n  3e6,\n  4e6,\n]"
+    )
+    text = text.replace("dt = 0.05", "dt = 0.0")
+    line = next(k for k, row in enumerate(text.splitlines(), 1) if row.startswith("dt ="))
+    with pytest.raises(InputError, match=re.escape(f"case.toml:{line}: [time] dt must be > 0")):
+        parse(text)
+
+
+def test_changed_keys_are_checked_as_a_file_and_written_back():
+    s = parse(TEXT)
+    longer = s.with_keys(time={"duration": 800.0}, solver={"memory": None})
+    assert (longer.time.duration, longer.time.dt, s.time.duration) == (800.0, 0.05, 400.0)
+    assert longer.solver.memory == 60.0  # removed: the default
+    again = Scenario.from_text(longer.text, folder=CHAIN.parent, source="again.toml")
+    assert again.to_mapping() == longer.to_mapping()
+    assert [m.position for m in again.modules] == [m.position for m in s.modules]
+    with pytest.raises(InputError, match=re.escape("[time] dt must be > 0")):
+        s.with_keys(time={"dt": -1.0})
+    with pytest.raises(
+        InputError, match=re.escape('rho_inf applies to scheme = "generalized-alpha"')
+    ):
+        s.with_keys(solver={"rho_inf": 0.5})
+    with pytest.raises(InputError, match="no table 'clock'"):
+        s.with_keys(clock={"dt": 1.0})

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import sys
 from pathlib import Path
 
@@ -216,7 +215,7 @@ def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
     # the one it was enforced on) while moving no entry by more than 1% of its peak.
     scenario = paper(0.0, "state-space")
     kernel = model_arrays(scenario.structure(), scenario)["kernel"][:, :6, :6]
-    dt = scenario.time["dt"]
+    dt = scenario.time.dt
     points = 4 * 16 * kernel.shape[0]
     raw = fit_kernel(kernel, dt, passive=False)
     passive = fit_kernel(kernel, dt)
@@ -235,12 +234,12 @@ def test_a_three_hour_oblique_storm_with_state_space_radiation_stays_stationary(
     # rad/s) grows in a 3-hour storm at 75 deg and, with a fit to 5e-3, C1's x load
     # ends 25% up on its first hour; with it the loads keep their level.
     scenario = paper(75.0, "state-space", impacts=False)
-    scenario.solver["state_space_tolerance"] = 5e-3  # the default's closer fit grows less
-    hour = round(3600.0 / scenario.time["dt"])
+    # the default's closer fit grows less
+    scenario = scenario.with_keys(solver={"state_space_tolerance": 5e-3})
+    hour = round(3600.0 / scenario.time.dt)
     growth = {}
     for passive in (True, False):
-        case = copy.deepcopy(scenario)
-        case.solver["state_space_passive"] = passive
+        case = scenario.with_keys(solver={"state_space_passive": passive})
         data = montecarlo(case, [0], duration=3 * 3600.0, histories=[0], progress=False)
         load = data.connector_force.sel(history_seed=0, connector="C1").values
         growth[passive] = load[-hour:].std(axis=0) / load[400:hour].std(axis=0) - 1
@@ -258,8 +257,9 @@ def test_ten_minutes_of_head_seas_keep_the_x_loads_within_one_percent():
     )
     loads = {}
     for tolerance in (DEFAULT_STATE_SPACE_TOLERANCE, 5e-3):
-        scenario = paper(0.0, "state-space", False)
-        scenario.solver["state_space_tolerance"] = tolerance
+        scenario = paper(0.0, "state-space", False).with_keys(
+            solver={"state_space_tolerance": tolerance}
+        )
         fitted = montecarlo(scenario, [0], duration=600.0, histories=[0], progress=False)
         loads[tolerance] = fitted.connector_force.sel(history_seed=0).values
     reference = exact.connector_force.sel(history_seed=0).values
@@ -282,8 +282,7 @@ def test_a_campaign_with_state_space_radiation_agrees_with_the_convolution():
 
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_tolerance_the_fit_cannot_reach_is_reported_naming_the_key():
-    scenario = paper(0.0, "state-space")
-    scenario.solver["state_space_tolerance"] = 1e-9
+    scenario = paper(0.0, "state-space").with_keys(solver={"state_space_tolerance": 1e-9})
     with pytest.raises(InputError, match=r"\[solver\] state_space_tolerance: kernel entry"):
         simulate(scenario)
 

@@ -41,12 +41,12 @@ import numpy as np
 import xarray as xr
 
 from . import _core
+from .atomic import write_netcdf
 from .errors import InputError
 from .scenario import Scenario
 from .simulate import DIRECTIONS, memory_lags, model_arrays, radiation_attributes, radiation_fit
 from .solver import resolve_newmark, resolve_rho_inf
 from .structure import Structure
-from .study import write_atomically
 
 STATISTICS = ("max", "min", "mean", "std")
 #: Records from this long (s) get the memory's passivity checked, and a warning
@@ -76,27 +76,24 @@ def _seed_indices(seeds: int | Iterable[int]) -> list[int]:
 
 def _harmonics(structure: Structure, scenario: Scenario, index: int) -> np.ndarray:
     """Complex amplitudes ``a_j exp(i phi_j) X_j`` (n_c, n_free) and frequencies of one seed."""
-    waves = scenario.waves(seed_sequence(int(scenario.sea.get("seed", 0)), index))
+    waves = scenario.waves(seed_sequence(scenario.sea.seed, index))
     return waves.omega, structure.wave_phasors(waves)[:, structure.free]
 
 
 def _impact_window(structure: Structure, scenario: Scenario, n_steps: int, dt: float):
     """First sample and the sampled generalized impact force (m, n_free) over the
-    impacts' support, or ``(0, None)`` without impacts."""
+    impacts' support, or ``(0, None)`` without impacts (or impacts that never push)."""
     impacts = scenario.impact_loads()
     if not impacts:
         return 0, None
-    t = np.arange(n_steps) * dt
-    force = np.zeros((n_steps, structure.n_dof))
-    for impact in impacts:
-        force += np.outer(
-            impact.factor(t), structure.point_load(impact.module, impact.position, impact.force)
-        )
+    first = max(0, int(np.floor(min(i.start for i in impacts) / dt)))
+    last = min(n_steps, int(np.ceil(max(i.start + i.duration for i in impacts) / dt)) + 1)
+    force = structure.impact_force(impacts, np.arange(first, last) * dt)
     active = np.flatnonzero(np.any(force != 0.0, axis=1))
     if active.size == 0:
         return 0, None
-    first, last = active[0], active[-1] + 1
-    return int(first), np.ascontiguousarray(force[first:last][:, structure.free])
+    window = force[active[0] : active[-1] + 1]
+    return first + int(active[0]), np.ascontiguousarray(window[:, structure.free])
 
 
 def _digest(arguments: dict[str, Any], previous: str = "") -> str:
@@ -117,9 +114,9 @@ class _Campaign:
     def __init__(self, scenario: Scenario, duration: float) -> None:
         self.scenario = scenario
         self.structure = scenario.structure()
-        self.dt = scenario.time["dt"]
+        self.dt = scenario.time.dt
         self.n_steps = round(duration / self.dt) + 1
-        self.ramp = float(scenario.time.get("ramp", 0.0))
+        self.ramp = scenario.time.ramp
         self.discard = min(int(np.ceil(self.ramp / self.dt)), self.n_steps - 1)
         self.model = model_arrays(self.structure, scenario)
         if self.model["scheme"] == "rk4":
@@ -227,7 +224,7 @@ def _write_chunk(
         coords={"seed": list(indices)},
         attrs={"format": CHUNK_FORMAT, "fingerprint": fingerprint},
     )
-    write_atomically(data, path)
+    write_netcdf(data, path)
 
 
 def _read_chunk(path: Path, indices: Sequence[int], fingerprint: str) -> dict[str, np.ndarray]:
@@ -263,10 +260,10 @@ def _check_passivity(scenario: Scenario, duration: float) -> None:
     to grow over a long record (see ``HydroDB.kernel_report``); a passive
     state-space fit cannot do that, and is not checked."""
     solver = scenario.solver
-    if solver.get("radiation") == "state-space" and solver.get("state_space_passive", True):
+    if solver.radiation == "state-space" and solver.passive:
         return
     memory = float(memory_lags(scenario)[-1])
-    report = scenario.structure().hydro.kernel_report(memory, dt=scenario.time["dt"])
+    report = scenario.structure().hydro.kernel_report(memory, dt=scenario.time.dt)
     if report.passivity < PASSIVITY_WARNING:
         warnings.warn(
             f"{scenario.source}: the {memory:g}-s memory is not passive: its damping goes "
@@ -338,19 +335,20 @@ def montecarlo(
 
     heading = scenario.single_heading()
     indices = _seed_indices(seeds)
-    duration = float(scenario.time["duration"] if duration is None else duration)
-    if not (np.isfinite(duration) and duration > scenario.time["dt"]):
-        raise InputError(f"duration must exceed dt ({scenario.time['dt']} s), got {duration}")
+    dt = scenario.time.dt
+    duration = float(scenario.time.duration if duration is None else duration)
+    if not (np.isfinite(duration) and duration > dt):
+        raise InputError(f"duration must exceed dt ({dt} s), got {duration}")
     batch = 16 if batch is None else int(batch)
     if batch < 1:
         raise InputError(f"batch must be >= 1, got {batch}")
     threads = (os.cpu_count() or 1) if threads is None else int(threads)
     if isinstance(peaks, bool) or not isinstance(peaks, (int, np.integer)) or peaks < 0:
         raise InputError(f"peaks must be an int >= 0, got {peaks!r}")
-    if peaks > round(duration / scenario.time["dt"]) // 2:
+    if peaks > round(duration / dt) // 2:
         raise InputError(
             f"peaks = {peaks} is more than a record of {duration} s at dt = "
-            f"{scenario.time['dt']} s can have (one cycle takes at least two steps)"
+            f"{dt} s can have (one cycle takes at least two steps)"
         )
     names = STATISTICS + (PEAK_RESULTS if peaks else ())
     keep = set(int(h) for h in histories)
@@ -359,10 +357,10 @@ def montecarlo(
     if not scenario.connectors:
         raise InputError(f"{scenario.source}: a campaign needs at least one [[connector]]")
     for k, impact in enumerate(scenario.impacts):
-        if impact["start"] + impact["duration"] > duration:
+        if impact.start + impact.duration > duration:
             raise InputError(
                 f"{scenario.source}: [[impact]] #{k + 1} ends at "
-                f"{impact['start'] + impact['duration']} s, after the campaign's "
+                f"{impact.start + impact.duration} s, after the campaign's "
                 f"duration of {duration} s"
             )
     if duration >= LONG_RECORD:
@@ -467,7 +465,7 @@ def montecarlo(
             "dt_s": campaign.dt,
             "statistics_after_s": campaign.discard * campaign.dt,
             "seed_derivation": "numpy.random.SeedSequence(entropy=[sea] seed, spawn_key=(i,))",
-            "base_seed": int(scenario.sea.get("seed", 0)),
+            "base_seed": scenario.sea.seed,
             **radiation_attributes(scenario, campaign.fit),
             "vlfs_version": __version__,
             "scenario": scenario.text,

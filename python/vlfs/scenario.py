@@ -1,243 +1,543 @@
 """Scenario files (TOML): a structure, a sea, impacts, time and solver settings.
 
-Every table and key is checked; an unknown or malformed key is an
-:class:`~vlfs.errors.InputError` naming the file, the table and the key.
-See ``examples/paper.toml`` for a complete, commented scenario.
+Each table is a frozen dataclass below whose keys are declared once
+(:func:`vlfs.declarations.key`: kind, default, unit, range, description); the
+key reference (``vlfs schema``, ``docs/scenario.md``) is written from them.
+An unknown or malformed key is an :class:`~vlfs.errors.InputError` naming the
+file, the line, the table and the key. See ``examples/paper.toml`` for a
+complete, commented scenario.
+
+Positions: a module's ``position``, and connector, mooring and impact
+``position``\\ s, are in the global frame (z up from the still-water line); a
+module's ``center_of_gravity`` is in its own (database) frame. A relative
+``[hydro] file`` is taken from the scenario file's folder.
 """
 
 from __future__ import annotations
 
-import copy
-from collections.abc import Callable, Mapping
+import dataclasses
+import functools
+import sys
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
-import tomllib
+import tomli_w
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+from .declarations import (
+    Boolean,
+    Headings,
+    Integer,
+    Names,
+    Number,
+    Table,
+    Text,
+    Vector,
+    Where,
+    given,
+    key,
+    key_lines,
+    parse_table,
+    table_lines,
+)
 from .errors import InputError
 from .hydro import DOF_NAMES, HydroDB, read_hydro
 from .hydro.statespace import DEFAULT_TOLERANCE
 from .impacts import SHAPES, Impact
 from .sea import FREQUENCY_CHOICES, WaveComponents, irregular_sea, regular_wave
-from .structure import Link, Module, Structure
-
-Check = Callable[[str, Any], Any]
+from .structure import Connector, Module, Mooring, Structure
 
 #: ``[solver] radiation``: the exact (truncated) convolution or a state-space fit of it.
 RADIATION_CHOICES = ("convolution", "state-space")
-#: ``[solver] state_space_tolerance`` when none is given (see ``fit_kernel``).
-DEFAULT_STATE_SPACE_TOLERANCE = DEFAULT_TOLERANCE
+SCHEMES = ("newmark", "generalized-alpha", "rk4")
+SPECTRA = ("jonswap", "pm", "regular")
 
 
-def _number(positive: bool = False, minimum: float | None = None) -> Check:
-    def check(where: str, value: Any) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-            raise InputError(f"{where} must be a finite number, got {value!r}")
-        if positive and not value > 0:
-            raise InputError(f"{where} must be > 0, got {value!r}")
-        if minimum is not None and value < minimum:
-            raise InputError(f"{where} must be >= {minimum}, got {value!r}")
-        return float(value)
+@dataclass(frozen=True, kw_only=True)
+class HydroTable:
+    """``[hydro]``: the hydrodynamic database and how to read it."""
 
-    return check
+    TABLE: ClassVar[str] = "hydro"
+    ARRAY: ClassVar[bool] = False
+
+    file: str = key(
+        Text(),
+        "the database: `builtin:paper-module`, a NEMOH result folder, a Capytaine or "
+        "vlfs `.nc` file, or WAMIT `.1`/`.3`/`.hst` files (or their common stem); a "
+        "relative path is taken from the scenario file's folder",
+    )
+    interaction: bool = key(
+        Boolean(),
+        "couple the modules through the database's interaction blocks (a multi-body "
+        "database with one body per module)",
+        default=False,
+    )
+    gravity_in_stiffness: bool | None = key(
+        Boolean(),
+        "whether the database's hydrostatic stiffness already holds the weight's roll and "
+        "pitch terms `-m g z_G`; when false vlfs adds them from each module's mass and "
+        "centre of gravity",
+        default=None,
+        default_text="the database's own (Capytaine: true, WAMIT: false)",
+    )
+    rho: float | None = key(
+        Number(positive=True),
+        "water density, to scale WAMIT's non-dimensional files",
+        unit="kg/m^3",
+        default=None,
+        default_text="`1025` (WAMIT)",
+    )
+    g: float | None = key(
+        Number(positive=True),
+        "acceleration of gravity, to scale WAMIT's non-dimensional files",
+        unit="m/s^2",
+        default=None,
+        default_text="`9.81` (WAMIT)",
+    )
+    water_depth: float | None = key(
+        Number(positive=True),
+        "water depth of a WAMIT database",
+        unit="m",
+        default=None,
+        default_text="deep water",
+    )
+    remove_spikes: bool = key(
+        Boolean(),
+        "clear isolated irregular-frequency spikes from the damping before the kernel is made",
+        default=False,
+    )
+    reference_points: tuple[tuple[float, ...], ...] | None = key(
+        Table(3, "[x, y, z] points (m), one per body", rows=1),
+        "each body's reference point in the database frame, where the file does not "
+        "record it (Capytaine exports, WAMIT)",
+        unit="m",
+        default=None,
+        default_text="the file's, else the origin",
+    )
+
+    def reader_options(self) -> dict[str, Any]:
+        """The options given that go to the database's reader."""
+        names = ("rho", "g", "water_depth", "reference_points")
+        return {n: getattr(self, n) for n in names if getattr(self, n) is not None}
 
 
-def _integer(minimum: int) -> Check:
-    def check(where: str, value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise InputError(f"{where} must be an integer >= {minimum}, got {value!r}")
-        return value
+@dataclass(frozen=True, kw_only=True)
+class ModuleTable:
+    """``[[module]]``: a rigid module."""
 
-    return check
+    TABLE: ClassVar[str] = "module"
+    ARRAY: ClassVar[bool] = True
+
+    name: str = key(Text(), "the module's name, unique")
+    position: tuple[float, ...] = key(
+        Vector(3),
+        "where the origin of the module's database frame sits, global frame",
+        unit="m",
+    )
+    mass: float = key(Number(positive=True), "structural mass", unit="kg")
+    center_of_gravity: tuple[float, ...] = key(
+        Vector(3), "centre of gravity in the module's own (database) frame", unit="m"
+    )
+    radii_of_gyration: tuple[float, ...] | None = key(
+        Vector(3, nonnegative=True),
+        "radii of gyration about the centre of gravity in roll, pitch, yaw (give this "
+        "or `inertia`)",
+        unit="m",
+        default=None,
+    )
+    inertia: tuple[float, ...] | None = key(
+        Vector(3, nonnegative=True),
+        "moments of inertia about the centre of gravity in roll, pitch, yaw (give this "
+        "or `radii_of_gyration`)",
+        unit="kg m^2",
+        default=None,
+    )
+    body: int = key(Integer(0), "the module's body in a multi-body database", default=0)
+    fixed: tuple[str, ...] = key(
+        Names(DOF_NAMES, what="DOF names"), "DOFs held at zero", default=()
+    )
+
+    def validate(self, where: Where) -> None:
+        if (self.radii_of_gyration is None) == (self.inertia is None):
+            raise where.error(None, "needs exactly one of 'radii_of_gyration' and 'inertia'")
+
+    def inertia_matrix(self) -> np.ndarray:
+        """The inertia tensor about the centre of gravity (kg m^2, 3 x 3, diagonal)."""
+        if self.inertia is not None:
+            return np.diag(self.inertia)
+        return self.mass * np.diag(np.square(self.radii_of_gyration))
 
 
-def _vector(length: int, nonnegative: bool = False) -> Check:
-    def check(where: str, value: Any) -> np.ndarray:
-        if (
-            not isinstance(value, list)
-            or len(value) != length
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        ):
-            raise InputError(f"{where} must be a list of {length} numbers, got {value!r}")
-        array = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(array)) or (nonnegative and np.any(array < 0)):
-            raise InputError(
-                f"{where} must be finite{' and >= 0' if nonnegative else ''}, got {value!r}"
+@dataclass(frozen=True, kw_only=True)
+class ConnectorTable:
+    """``[[connector]]``: linear springs and dashpots in x, y, z between two modules."""
+
+    TABLE: ClassVar[str] = "connector"
+    ARRAY: ClassVar[bool] = True
+
+    name: str = key(Text(), "the connector's name")
+    between: tuple[str, ...] = key(
+        Names(count=2, what="module names"),
+        "the two modules it joins; its force is the one the first exerts on the second",
+    )
+    position: tuple[float, ...] = key(Vector(3), "the joint's point, global frame", unit="m")
+    stiffness: tuple[float, ...] = key(
+        Vector(3, nonnegative=True), "spring stiffness in global x, y, z", unit="N/m"
+    )
+    damping: tuple[float, ...] = key(
+        Vector(3, nonnegative=True),
+        "dashpot damping in global x, y, z",
+        unit="N s/m",
+        default=(0.0, 0.0, 0.0),
+    )
+
+    def validate(self, where: Where) -> None:
+        if self.between[0] == self.between[1]:
+            raise where.error(
+                "between", f"a connector cannot join module {self.between[0]!r} to itself"
             )
-        return array
-
-    return check
 
 
-def _text(choices: tuple[str, ...] | None = None) -> Check:
-    def check(where: str, value: Any) -> str:
-        if not isinstance(value, str) or (choices is not None and value not in choices):
-            expected = f"one of {choices}" if choices else "a string"
-            raise InputError(f"{where} must be {expected}, got {value!r}")
-        return value
+@dataclass(frozen=True, kw_only=True)
+class MooringTable:
+    """``[[mooring]]``: linear springs and dashpots in x, y, z from a module point to the ground."""
 
-    return check
+    TABLE: ClassVar[str] = "mooring"
+    ARRAY: ClassVar[bool] = True
 
-
-def _boolean(where: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise InputError(f"{where} must be true or false, got {value!r}")
-    return value
-
-
-def _headings(where: str, value: Any) -> list[float]:
-    values = value if isinstance(value, list) else [value]
-    if not values:
-        raise InputError(f"{where} must be a number or a non-empty list of numbers")
-    headings = [_number()(where, v) for v in values]
-    if len(set(headings)) != len(headings):
-        raise InputError(f"{where} must not repeat a heading, got {value!r}")
-    return headings
+    name: str | None = key(
+        Text(), "the mooring's name", default=None, default_text='`"mooring K"` (K from 1)'
+    )
+    module: str = key(Text(), "the moored module")
+    position: tuple[float, ...] = key(Vector(3), "the fairlead's point, global frame", unit="m")
+    stiffness: tuple[float, ...] = key(
+        Vector(3, nonnegative=True), "spring stiffness in global x, y, z", unit="N/m"
+    )
+    damping: tuple[float, ...] = key(
+        Vector(3, nonnegative=True),
+        "dashpot damping in global x, y, z",
+        unit="N s/m",
+        default=(0.0, 0.0, 0.0),
+    )
 
 
-def _fixed(where: str, value: Any) -> tuple[int, ...]:
-    if not isinstance(value, list) or not all(isinstance(v, str) and v in DOF_NAMES for v in value):
-        raise InputError(f"{where} must be a list of DOF names from {DOF_NAMES}, got {value!r}")
-    return tuple(DOF_NAMES.index(v) for v in value)
+@dataclass(frozen=True, kw_only=True)
+class SeaTable:
+    """``[sea]``: an irregular sea (JONSWAP, Pierson-Moskowitz) or a regular wave."""
+
+    TABLE: ClassVar[str] = "sea"
+    ARRAY: ClassVar[bool] = False
+
+    spectrum: str = key(Text(SPECTRA), "the sea: a spectrum, or one regular wave")
+    heading: tuple[float, ...] = key(
+        Headings(),
+        "direction(s) the waves travel to, counter-clockwise from +x; each heading is a "
+        "case of `vlfs run`",
+        unit="deg",
+    )
+    hs: float | None = key(
+        Number(positive=True),
+        "significant wave height (jonswap, pm)",
+        unit="m",
+        default=None,
+        default_text="required for jonswap and pm",
+    )
+    tp: float | None = key(
+        Number(positive=True),
+        "peak period (jonswap, pm)",
+        unit="s",
+        default=None,
+        default_text="required for jonswap and pm",
+    )
+    gamma: float = key(Number(positive=True), "JONSWAP peak-enhancement factor", default=3.3)
+    omega_min: float | None = key(
+        Number(positive=True),
+        "lowest frequency of the components (jonswap, pm)",
+        unit="rad/s",
+        default=None,
+        default_text="required for jonswap and pm",
+    )
+    omega_max: float | None = key(
+        Number(positive=True),
+        "highest frequency of the components (jonswap, pm)",
+        unit="rad/s",
+        default=None,
+        default_text="required for jonswap and pm",
+    )
+    components: int | None = key(
+        Integer(1),
+        "number of harmonic components (jonswap, pm)",
+        default=None,
+        default_text="required for jonswap and pm",
+    )
+    seed: int = key(
+        Integer(0),
+        "seed of the random phases (and frequencies); campaign seed i draws from "
+        "`SeedSequence(entropy=seed, spawn_key=(i,))`",
+        default=0,
+    )
+    frequencies: str = key(
+        Text(FREQUENCY_CHOICES),
+        "how components are placed: one at random in each of equal bins, at the bin "
+        "centres, or in bins of equal energy",
+        default="random",
+    )
+    spreading: float | None = key(
+        Number(positive=True),
+        "the `s` of a cos-2s short-crested sea (each component its own direction)",
+        default=None,
+        default_text="long-crested",
+    )
+    amplitude: float | None = key(
+        Number(positive=True),
+        "wave amplitude (regular; give this or `height`)",
+        unit="m",
+        default=None,
+    )
+    height: float | None = key(
+        Number(positive=True),
+        "wave height, twice the amplitude (regular; give this or `amplitude`)",
+        unit="m",
+        default=None,
+    )
+    omega: float | None = key(
+        Number(positive=True),
+        "wave frequency (regular; give this or `period`)",
+        unit="rad/s",
+        default=None,
+    )
+    period: float | None = key(
+        Number(positive=True),
+        "wave period (regular; give this or `omega`)",
+        unit="s",
+        default=None,
+    )
+    phase: float = key(
+        Number(), "phase of the regular wave at the origin at t = 0", unit="rad", default=0.0
+    )
+
+    def validate(self, where: Where) -> None:
+        if self.spectrum == "regular":
+            if (self.amplitude is None) == (self.height is None) or (self.omega is None) == (
+                self.period is None
+            ):
+                raise where.error(
+                    None, "regular waves need one of amplitude/height and one of omega/period"
+                )
+            return
+        for name in ("hs", "tp", "omega_min", "omega_max", "components"):
+            if getattr(self, name) is None:
+                raise where.error(None, f"{self.spectrum} needs {name!r}")
+        assert self.omega_max is not None and self.omega_min is not None
+        if self.omega_max <= self.omega_min:
+            raise where.error(None, "omega_max must exceed omega_min")
 
 
-def _points(where: str, value: Any) -> np.ndarray:
-    if not isinstance(value, list) or not value:
-        raise InputError(f"{where} must be a list of [x, y, z] points (m), one per body")
-    return np.array([_vector(3)(where, point) for point in value])
+@dataclass(frozen=True, kw_only=True)
+class ImpactTable:
+    """``[[impact]]``: a prescribed load (a ship collision) at a point of a module."""
+
+    TABLE: ClassVar[str] = "impact"
+    ARRAY: ClassVar[bool] = True
+
+    name: str | None = key(
+        Text(), "the impact's name", default=None, default_text='`"impact K"` (K from 1)'
+    )
+    module: str = key(Text(), "the module struck")
+    position: tuple[float, ...] = key(
+        Vector(3), "the point the force acts at, global frame", unit="m"
+    )
+    force: tuple[float, ...] = key(
+        Vector(3), "the force vector at the shape's factor 1, global x, y, z", unit="N"
+    )
+    start: float = key(Number(minimum=0.0), "when the load starts", unit="s")
+    duration: float = key(Number(positive=True), "how long it lasts", unit="s")
+    shape: str = key(
+        Text(SHAPES),
+        "time shape: constant, a half sine, a triangle peaking at mid-duration, or the "
+        "`series` table",
+        default="rectangular",
+    )
+    series: tuple[tuple[float, ...], ...] | None = key(
+        Table(2, "[time from the start (s), factor] pairs", rows=2),
+        'the factor against time from `start`, linearly interpolated (shape = "series")',
+        default=None,
+        default_text='required with shape = "series"',
+    )
+
+    def validate(self, where: Where) -> None:
+        if self.shape == "series" and self.series is None:
+            raise where.error(None, "shape = \"series\" needs 'series'")
 
 
-def _series(where: str, value: Any) -> np.ndarray:
-    if not isinstance(value, list) or not all(isinstance(r, list) and len(r) == 2 for r in value):
-        raise InputError(f"{where} must be a list of [time (s), factor] pairs, got {value!r}")
-    return np.asarray([[_number()(where, a), _number()(where, b)] for a, b in value])
+@dataclass(frozen=True, kw_only=True)
+class TimeTable:
+    """``[time]``: the record."""
+
+    TABLE: ClassVar[str] = "time"
+    ARRAY: ClassVar[bool] = False
+
+    duration: float = key(Number(positive=True), "length of the record, from rest", unit="s")
+    dt: float = key(Number(positive=True), "time step", unit="s")
+    ramp: float = key(
+        Number(minimum=0.0),
+        "cosine start-up ramp of the wave excitation; statistics start after it",
+        unit="s",
+        default=0.0,
+    )
+
+    def samples(self) -> np.ndarray:
+        """The sample times ``0, dt, ..., duration`` (s)."""
+        return np.arange(round(self.duration / self.dt) + 1) * self.dt
 
 
-SCHEMA: dict[str, dict[str, tuple[Check, bool]]] = {
-    # table -> key -> (check, required)
-    "hydro": {
-        "file": (_text(), True),
-        "interaction": (_boolean, False),
-        "gravity_in_stiffness": (_boolean, False),
-        "rho": (_number(positive=True), False),
-        "g": (_number(positive=True), False),
-        "water_depth": (_number(positive=True), False),
-        "remove_spikes": (_boolean, False),
-        "reference_points": (_points, False),
-    },
-    "module": {
-        "name": (_text(), True),
-        "position": (_vector(3), True),
-        "mass": (_number(positive=True), True),
-        "center_of_gravity": (_vector(3), True),
-        "radii_of_gyration": (_vector(3, True), False),
-        "inertia": (_vector(3, True), False),
-        "body": (_integer(0), False),
-        "fixed": (_fixed, False),
-    },
-    "connector": {
-        "name": (_text(), True),
-        "between": (lambda w, v: v, True),
-        "position": (_vector(3), True),
-        "stiffness": (_vector(3, True), True),
-        "damping": (_vector(3, True), False),
-    },
-    "mooring": {
-        "name": (_text(), False),
-        "module": (_text(), True),
-        "position": (_vector(3), True),
-        "stiffness": (_vector(3, True), True),
-        "damping": (_vector(3, True), False),
-    },
-    "sea": {
-        "spectrum": (_text(("jonswap", "pm", "regular")), True),
-        "hs": (_number(positive=True), False),
-        "tp": (_number(positive=True), False),
-        "gamma": (_number(positive=True), False),
-        "heading": (_headings, True),
-        "omega_min": (_number(positive=True), False),
-        "omega_max": (_number(positive=True), False),
-        "components": (_integer(1), False),
-        "seed": (_integer(0), False),
-        "frequencies": (_text(FREQUENCY_CHOICES), False),
-        "spreading": (_number(positive=True), False),
-        "amplitude": (_number(positive=True), False),
-        "height": (_number(positive=True), False),
-        "omega": (_number(positive=True), False),
-        "period": (_number(positive=True), False),
-        "phase": (_number(), False),
-    },
-    "impact": {
-        "name": (_text(), False),
-        "module": (_text(), True),
-        "position": (_vector(3), True),
-        "force": (_vector(3), True),
-        "start": (_number(minimum=0.0), True),
-        "duration": (_number(positive=True), True),
-        "shape": (_text(SHAPES), False),
-        "series": (_series, False),
-    },
-    "time": {
-        "duration": (_number(positive=True), True),
-        "dt": (_number(positive=True), True),
-        "ramp": (_number(minimum=0.0), False),
-    },
-    "solver": {
-        "scheme": (_text(("newmark", "generalized-alpha", "rk4")), False),
-        "beta": (_number(positive=True), False),
-        "gamma": (_number(positive=True), False),
-        "rho_inf": (_number(minimum=0.0), False),
-        "memory": (_number(positive=True), False),
-        "fold_memory_tail": (_boolean, False),
-        "radiation": (_text(RADIATION_CHOICES), False),
-        "state_space_tolerance": (_number(positive=True), False),
-        "state_space_passive": (_boolean, False),
-    },
-}
-ARRAYS = ("module", "connector", "mooring", "impact")
-_HYDRO_CACHE: dict[tuple[Any, ...], HydroDB] = {}
-TABLES = ("hydro", "sea", "time", "solver")
+@dataclass(frozen=True, kw_only=True)
+class SolverTable:
+    """``[solver]``: the time integration and the radiation model."""
 
+    TABLE: ClassVar[str] = "solver"
+    ARRAY: ClassVar[bool] = False
 
-def _check_table(source: str, table: str, raw: Any, index: int | None = None) -> dict[str, Any]:
-    label = f"[{table}]" if index is None else f"[[{table}]] #{index + 1}"
-    if not isinstance(raw, Mapping):
-        raise InputError(f"{source}: {label} must be a table")
-    checked = {}
-    for key, value in raw.items():
-        if key not in SCHEMA[table]:
+    scheme: str = key(
+        Text(SCHEMES),
+        "time integration: implicit Newmark, implicit generalized-alpha, or WEC-Sim's "
+        "explicit RK4 (for comparisons with WEC-Sim; not for campaigns)",
+        default="newmark",
+    )
+    beta: float | None = key(
+        Number(positive=True),
+        "Newmark's displacement parameter (newmark)",
+        default=None,
+        default_text="`0.25` with newmark",
+    )
+    gamma: float | None = key(
+        Number(minimum=0.5),
+        "Newmark's velocity parameter (newmark)",
+        default=None,
+        default_text="`0.5` with newmark",
+    )
+    rho_inf: float | None = key(
+        Number(minimum=0.0, maximum=1.0),
+        "high-frequency spectral radius (generalized-alpha): modes far above 1/dt decay "
+        "by this factor a step",
+        default=None,
+        default_text="`0.8` with generalized-alpha",
+    )
+    memory: float = key(
+        Number(positive=True),
+        "length of the radiation memory (the kernel's truncation)",
+        unit="s",
+        default=60.0,
+    )
+    fold_memory_tail: bool = key(
+        Boolean(),
+        "add the truncated kernel's dropped integral back over the memory's second half, "
+        "so drift modes stay neutral",
+        default=True,
+    )
+    radiation: str = key(
+        Text(RADIATION_CHOICES),
+        "the memory as the exact truncated convolution or a fitted state-space model",
+        default="convolution",
+    )
+    state_space_tolerance: float | None = key(
+        Number(positive=True, below=1.0),
+        "relative frequency-response error of each kernel entry's fit (state-space)",
+        default=None,
+        default_text=f"`{DEFAULT_TOLERANCE:g}` with state-space",
+    )
+    state_space_passive: bool | None = key(
+        Boolean(),
+        "correct the fit's residues so the memory never feeds energy in (state-space)",
+        default=None,
+        default_text="true with state-space",
+    )
+
+    def validate(self, where: Where) -> None:
+        if self.rho_inf is not None and self.scheme != "generalized-alpha":
+            raise where.error("rho_inf", 'applies to scheme = "generalized-alpha"')
+        if self.scheme != "newmark" and (self.beta is not None or self.gamma is not None):
+            place = where.place("beta" if self.beta is not None else "gamma")
             raise InputError(
-                f"{source}: unknown key {key!r} in {label}; expected one of {sorted(SCHEMA[table])}"
+                f"{place}: {where.label} beta and gamma apply to scheme = "
+                f'"newmark" (not to "{self.scheme}")'
             )
-        checked[key] = SCHEMA[table][key][0](f"{source}: {label} {key}", value)
-    for key, (_, required) in SCHEMA[table].items():
-        if required and key not in checked:
-            raise InputError(f"{source}: {label} needs {key!r}")
-    return checked
+        for name in ("state_space_tolerance", "state_space_passive"):
+            if getattr(self, name) is not None and self.radiation != "state-space":
+                raise where.error(name, 'applies to radiation = "state-space"')
+
+    @property
+    def tolerance(self) -> float:
+        """The state-space fit's tolerance, given or default."""
+        return (
+            DEFAULT_TOLERANCE if self.state_space_tolerance is None else self.state_space_tolerance
+        )
+
+    @property
+    def passive(self) -> bool:
+        """Whether the state-space fit is made passive, given or default."""
+        return True if self.state_space_passive is None else self.state_space_passive
+
+    def memory_lags(self, dt: float) -> np.ndarray:
+        """Kernel sample times (s): 0 to ``memory`` by ``dt``."""
+        return np.arange(round(self.memory / dt) + 1) * dt
 
 
-@dataclass
+#: The tables of a scenario file: (attribute, table class), in the order they are checked.
+TABLES: tuple[tuple[str, type], ...] = (
+    ("hydro", HydroTable),
+    ("modules", ModuleTable),
+    ("connectors", ConnectorTable),
+    ("moorings", MooringTable),
+    ("sea", SeaTable),
+    ("impacts", ImpactTable),
+    ("time", TimeTable),
+    ("solver", SolverTable),
+)
+REQUIRED_TABLES = ("hydro", "sea", "time")
+
+
+@functools.lru_cache(maxsize=1)
+def _database(path: str, options: tuple[tuple[str, Any], ...], stamp: int) -> HydroDB:
+    """The database at ``path`` read with ``options`` as of modification time ``stamp``
+    (one at a time: they can be large)."""
+    return read_hydro(path, **dict(options))
+
+
+def _frozen(value: Any) -> Any:
+    """``value`` with lists made tuples, so it can key a cache."""
+    return tuple(map(_frozen, value)) if isinstance(value, (list, tuple)) else value
+
+
+@dataclass(frozen=True, kw_only=True)
 class Scenario:
-    """A parsed, validated scenario; ``text`` is the file's text, ``folder`` the
-    folder relative paths in it are taken from."""
+    """A parsed, validated scenario: its tables, and ``text`` (the TOML it was read
+    from, or written from its tables when it was changed), ``folder`` (where
+    relative paths are taken from) and ``source`` (the file, for messages)."""
 
-    text: str
+    title: str
+    hydro: HydroTable
+    modules: tuple[ModuleTable, ...]
+    connectors: tuple[ConnectorTable, ...]
+    moorings: tuple[MooringTable, ...]
+    sea: SeaTable
+    impacts: tuple[ImpactTable, ...]
+    time: TimeTable
+    solver: SolverTable
+    text: str = dataclasses.field(repr=False)
     folder: Path
     source: str
-    title: str
-    hydro: dict[str, Any]
-    modules: list[dict[str, Any]]
-    connectors: list[dict[str, Any]]
-    moorings: list[dict[str, Any]]
-    sea: dict[str, Any]
-    impacts: list[dict[str, Any]]
-    time: dict[str, Any]
-    solver: dict[str, Any]
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario:
+        """Reads and checks the scenario file ``path``."""
         path = Path(path)
         try:
             text = path.read_text()
@@ -247,151 +547,169 @@ class Scenario:
 
     @classmethod
     def from_text(cls, text: str, folder: str | Path = ".", source: str = "<scenario>") -> Scenario:
+        """Checks the scenario ``text``; ``folder`` is where relative paths are taken
+        from, ``source`` names it in messages."""
         try:
             raw = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
             raise InputError(f"{source}: {err}") from None
-        known = {"title", *ARRAYS, *TABLES}
-        for key in raw:
-            if key not in known:
+        return cls.from_mapping(raw, text=text, folder=folder, source=source)
+
+    @classmethod
+    def from_mapping(
+        cls,
+        raw: Mapping[str, Any],
+        *,
+        text: str,
+        folder: str | Path,
+        source: str,
+        located: bool = True,
+    ) -> Scenario:
+        """Checks a scenario given as the TOML tables ``raw`` of ``text``; messages give
+        the line in ``text`` of what they are about when ``located``."""
+        lines = key_lines(text) if located else {}
+        table_names = {table.TABLE: attribute for attribute, table in TABLES}
+        known = {"title", *table_names}
+        top = lines.get(("", None), {})
+        for name in raw:
+            if name not in known:
+                place = f"{source}:{top[name]}" if name in top else source
                 raise InputError(
-                    f"{source}: unknown top-level key {key!r}; expected {sorted(known)}"
+                    f"{place}: unknown top-level key {name!r}; expected {sorted(known)}"
                 )
-        for table in TABLES[:3]:
-            if table not in raw:
-                raise InputError(f"{source}: the [{table}] table is missing")
-        arrays = {}
-        for table in ARRAYS:
-            items = raw.get(table, [])
-            if not isinstance(items, list):
-                raise InputError(f"{source}: {table} must be an array of tables [[{table}]]")
-            arrays[table] = [_check_table(source, table, item, k) for k, item in enumerate(items)]
-        scenario = cls(
-            text=text,
-            folder=Path(folder),
-            source=source,
-            title=str(raw.get("title", "")),
-            hydro=_check_table(source, "hydro", raw["hydro"]),
-            modules=arrays["module"],
-            connectors=arrays["connector"],
-            moorings=arrays["mooring"],
-            sea=_check_table(source, "sea", raw["sea"]),
-            impacts=arrays["impact"],
-            time=_check_table(source, "time", raw["time"]),
-            solver=_check_table(source, "solver", raw.get("solver", {})),
-        )
-        scenario._check_references()
+        for name in REQUIRED_TABLES:
+            if name not in raw:
+                raise InputError(f"{source}: the [{name}] table is missing")
+        tables: dict[str, Any] = {}
+        for attribute, table in TABLES:
+            name = table.TABLE
+            if table.ARRAY:
+                items = raw.get(name, [])
+                if not isinstance(items, list):
+                    raise InputError(f"{source}: {name} must be an array of tables [[{name}]]")
+                tables[attribute] = tuple(
+                    parse_table(table, item, cls._where(source, lines, name, k, item))
+                    for k, item in enumerate(items)
+                )
+            else:
+                where = Where(source, f"[{name}]", table_lines(lines, name, None))
+                tables[attribute] = parse_table(table, raw.get(name, {}), where)
+        title = raw.get("title", "")
+        scenario = cls(title=str(title), **tables, text=text, folder=Path(folder), source=source)
+        scenario._check_references(lines)
         return scenario
+
+    @staticmethod
+    def _where(
+        source: str, lines: Mapping[Any, Mapping[str | None, int]], name: str, k: int, item: Any
+    ) -> Where:
+        label = f"[[{name}]] #{k + 1}"
+        if isinstance(item, Mapping) and isinstance(item.get("name"), str):
+            label += f" ({item['name']})"
+        return Where(source, label, table_lines(lines, name, k))
 
     # --- cross-table checks ----------------------------------------------------------
 
-    def _check_references(self) -> None:
+    def _check_references(self, lines: Mapping[Any, Mapping[str | None, int]]) -> None:
         src = self.source
+
+        def where(name: str, k: int, item: Any) -> Where:
+            return self._where(src, lines, name, k, {"name": item.name})
+
         if not self.modules:
             raise InputError(f"{src}: needs at least one [[module]]")
-        names = [m["name"] for m in self.modules]
+        names = [m.name for m in self.modules]
         if len(set(names)) != len(names):
             raise InputError(f"{src}: module names must be unique, got {names}")
-        for k, m in enumerate(self.modules):
-            if ("radii_of_gyration" in m) == ("inertia" in m):
-                raise InputError(
-                    f"{src}: [[module]] #{k + 1} ({m['name']}) needs exactly one of "
-                    "'radii_of_gyration' and 'inertia'"
-                )
         for k, c in enumerate(self.connectors):
-            pair = c["between"]
-            where = f"{src}: [[connector]] #{k + 1} ({c['name']}) between"
-            if not (
-                isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)
-            ):
-                raise InputError(f"{where} must be two module names, got {pair!r}")
-            for p in pair:
+            for p in c.between:
                 if p not in names:
-                    raise InputError(f"{where}: unknown module {p!r}; modules are {names}")
-            if pair[0] == pair[1]:
-                raise InputError(f"{where}: a connector cannot join module {pair[0]!r} to itself")
+                    raise InputError(
+                        f"{where('connector', k, c).at('between')}: unknown module "
+                        f"{p!r}; modules are {names}"
+                    )
         for table, items in (("mooring", self.moorings), ("impact", self.impacts)):
             for k, item in enumerate(items):
-                if item["module"] not in names:
+                if item.module not in names:
                     raise InputError(
-                        f"{src}: [[{table}]] #{k + 1} module: unknown module "
-                        f"{item['module']!r}; modules are {names}"
+                        f"{where(table, k, item).at('module')}: unknown module "
+                        f"{item.module!r}; modules are {names}"
                     )
-        duration = self.time["duration"]
-        if self.time["dt"] >= duration:
-            raise InputError(
-                f"{src}: [time] dt ({self.time['dt']}) must be smaller than duration ({duration})"
+        time = Where(src, "[time]", table_lines(lines, "time", None))
+        if self.time.dt >= self.time.duration:
+            raise time.error(
+                "dt", f"({self.time.dt}) must be smaller than duration ({self.time.duration})"
             )
         for k, item in enumerate(self.impacts):
-            if item["start"] + item["duration"] > duration:
-                raise InputError(
-                    f"{src}: [[impact]] #{k + 1} start + duration = "
-                    f"{item['start'] + item['duration']} s is past the simulated {duration} s"
+            end = item.start + item.duration
+            if end > self.time.duration:
+                raise where("impact", k, item).error(
+                    None,
+                    f"start + duration = {end} s is past the simulated {self.time.duration} s",
                 )
-            if item.get("shape") == "series" and "series" not in item:
-                raise InputError(f"{src}: [[impact]] #{k + 1} shape = \"series\" needs 'series'")
-        solver, dt = self.solver, self.time["dt"]
-        scheme = solver.get("scheme", "newmark")
-        if "rho_inf" in solver:
-            if scheme != "generalized-alpha":
-                raise InputError(f'{src}: [solver] rho_inf applies to scheme = "generalized-alpha"')
-            if not 0.0 <= solver["rho_inf"] <= 1.0:
-                raise InputError(
-                    f"{src}: [solver] rho_inf must be in [0, 1], got {solver['rho_inf']}"
-                )
-        if scheme != "newmark" and ({"beta", "gamma"} & set(solver)):
-            raise InputError(
-                f'{src}: [solver] beta and gamma apply to scheme = "newmark" (not to "{scheme}")'
+        if self.solver.memory < self.time.dt:
+            solver = Where(src, "[solver]", table_lines(lines, "solver", None))
+            raise solver.error(
+                "memory",
+                f"({self.solver.memory} s) must be at least [time] dt ({self.time.dt} s)",
             )
-        if solver.get("gamma", 0.5) < 0.5:
-            raise InputError(f"{src}: [solver] gamma must be >= 0.5, got {solver['gamma']}")
-        if solver.get("memory", 60.0) < dt:
-            raise InputError(
-                f"{src}: [solver] memory ({solver['memory']} s) must be at least [time] dt ({dt} s)"
-            )
-        for key in ("state_space_tolerance", "state_space_passive"):
-            if key in solver and solver.get("radiation", "convolution") != "state-space":
-                raise InputError(f'{src}: [solver] {key} applies to radiation = "state-space"')
-        if "state_space_tolerance" in solver:
-            if not solver["state_space_tolerance"] < 1.0:
-                raise InputError(
-                    f"{src}: [solver] state_space_tolerance must be < 1 (a relative error), "
-                    f"got {solver['state_space_tolerance']}"
-                )
-        sea = self.sea
-        if sea["spectrum"] == "regular":
-            if ("amplitude" in sea) == ("height" in sea) or ("omega" in sea) == ("period" in sea):
-                raise InputError(
-                    f"{src}: [sea] regular waves need one of amplitude/height "
-                    "and one of omega/period"
-                )
-        else:
-            for key in ("hs", "tp", "omega_min", "omega_max", "components"):
-                if key not in sea:
-                    raise InputError(f"{src}: [sea] {sea['spectrum']} needs {key!r}")
-            if sea["omega_max"] <= sea["omega_min"]:
-                raise InputError(f"{src}: [sea] omega_max must exceed omega_min")
 
     # --- variants ------------------------------------------------------------------------
 
     @property
     def headings(self) -> list[float]:
         """Wave headings (deg) the scenario asks for."""
-        return list(self.sea["heading"])
+        return list(self.sea.heading)
 
     def with_heading(self, heading: float) -> Scenario:
-        """A copy with the single wave heading ``heading`` (deg)."""
-        other = copy.deepcopy(self)
-        other.sea["heading"] = [float(heading)]
-        return other
+        """The case of the single wave heading ``heading`` (deg); ``text`` stays the file's."""
+        sea = dataclasses.replace(self.sea, heading=(float(heading),))
+        return dataclasses.replace(self, sea=sea)
 
     def without_impacts(self) -> Scenario:
-        """A copy with no impacts."""
-        other = copy.deepcopy(self)
-        other.impacts = []
-        return other
+        """The case without impacts; ``text`` stays the file's."""
+        return dataclasses.replace(self, impacts=())
+
+    def with_keys(self, **tables: Mapping[str, Any]) -> Scenario:
+        """Another scenario: the keys given per table (``time={"duration": 3600.0}``,
+        a value of None removes a key) replace this one's, and the result is checked
+        as a file would be; its ``text`` is its tables written as TOML. Array tables
+        (``module``, ``connector``, ...) are given whole, as lists of tables."""
+        raw = self.to_mapping()
+        by_name = {table.TABLE: table for _, table in TABLES}
+        for name, values in tables.items():
+            table = by_name.get(name)
+            if table is None:
+                raise InputError(f"with_keys: no table {name!r}; tables are {sorted(by_name)}")
+            if table.ARRAY:
+                raw[table.TABLE] = [dict(v) for v in values]  # type: ignore[union-attr]
+                continue
+            merged = dict(raw.get(table.TABLE, {}))
+            for k, v in values.items():
+                if v is None:
+                    merged.pop(k, None)
+                else:
+                    merged[k] = list(v) if isinstance(v, tuple) else v
+            raw[table.TABLE] = merged
+        text = tomli_w.dumps(raw)
+        return Scenario.from_mapping(
+            tomllib.loads(text), text=text, folder=self.folder, source=self.source, located=False
+        )
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The scenario as TOML tables: every key given or different from its default."""
+        raw: dict[str, Any] = {"title": self.title} if self.title else {}
+        for attribute, table in TABLES:
+            value = getattr(self, attribute)
+            if table.ARRAY:
+                if value:
+                    raw[table.TABLE] = [given(item) for item in value]
+            else:
+                raw[table.TABLE] = given(value)
+        return raw
 
     def single_heading(self) -> float:
+        """The one heading of a single-heading scenario (deg)."""
         if len(self.headings) != 1:
             raise InputError(
                 f"{self.source}: [sea] heading lists {self.headings}; pick one with "
@@ -401,23 +719,18 @@ class Scenario:
 
     # --- building the model --------------------------------------------------------------
 
+    def hydro_path(self) -> str | Path:
+        """The database's path (relative paths from the scenario's folder), or a builtin name."""
+        file = self.hydro.file
+        return file if file.startswith("builtin:") else self.folder / file
+
     def load_hydro(self) -> HydroDB:
-        """The ``[hydro]`` database (read once per file, options and modification time)."""
-        file = self.hydro["file"]
-        path: str | Path = file if file.startswith("builtin:") else self.folder / file
-        options = tuple(
-            sorted(
-                (k, self.hydro[k] if k != "reference_points" else tuple(map(tuple, self.hydro[k])))
-                for k in ("rho", "g", "water_depth", "reference_points")
-                if k in self.hydro
-            )
-        )
+        """The ``[hydro]`` database (read again only when its file, options or
+        modification time change)."""
+        path = self.hydro_path()
+        options = tuple(sorted((k, _frozen(v)) for k, v in self.hydro.reader_options().items()))
         stamp = Path(path).stat().st_mtime_ns if Path(path).exists() else 0
-        key = (str(path), options, stamp)
-        if key not in _HYDRO_CACHE:
-            _HYDRO_CACHE.clear()  # one database at a time: they can be large
-            _HYDRO_CACHE[key] = read_hydro(path, **dict(options))
-        return _HYDRO_CACHE[key]
+        return _database(str(path), options, stamp)
 
     def structure(self, hydro: HydroDB | None = None) -> Structure:
         """The RMFC model on the ``[hydro]`` database; every ``[sea] heading``
@@ -428,41 +741,36 @@ class Scenario:
                 hydro.heading_weights(heading)
             except InputError as err:
                 raise InputError(f"{self.source}: [sea] heading: {err}") from None
-        index = {m["name"]: k for k, m in enumerate(self.modules)}
-        modules = []
-        for m in self.modules:
-            if "inertia" in m:
-                inertia = np.diag(m["inertia"])
-            else:
-                inertia = m["mass"] * np.diag(m["radii_of_gyration"] ** 2)
-            modules.append(
-                Module(
-                    m["name"],
-                    m["position"],
-                    m["mass"],
-                    m["center_of_gravity"],
-                    inertia,
-                    m.get("body", 0),
-                    m.get("fixed", ()),
-                )
+        index = {m.name: k for k, m in enumerate(self.modules)}
+        modules = [
+            Module(
+                m.name,
+                np.array(m.position),
+                m.mass,
+                np.array(m.center_of_gravity),
+                m.inertia_matrix(),
+                m.body,
+                tuple(DOF_NAMES.index(d) for d in m.fixed),
             )
+            for m in self.modules
+        ]
         connectors = [
-            Link(
-                c["name"],
-                (index[c["between"][0]], index[c["between"][1]]),
-                c["position"],
-                c["stiffness"],
-                c.get("damping", np.zeros(3)),
+            Connector(
+                c.name,
+                (index[c.between[0]], index[c.between[1]]),
+                np.array(c.position),
+                np.array(c.stiffness),
+                np.array(c.damping),
             )
             for c in self.connectors
         ]
         moorings = [
-            Link(
-                m.get("name", f"mooring {k + 1}"),
-                (index[m["module"]],),
-                m["position"],
-                m["stiffness"],
-                m.get("damping", np.zeros(3)),
+            Mooring(
+                m.name or f"mooring {k + 1}",
+                index[m.module],
+                np.array(m.position),
+                np.array(m.stiffness),
+                np.array(m.damping),
             )
             for k, m in enumerate(self.moorings)
         ]
@@ -471,45 +779,50 @@ class Scenario:
             modules,
             connectors,
             moorings,
-            interaction=self.hydro.get("interaction", False),
-            gravity_in_stiffness=self.hydro.get("gravity_in_stiffness"),
-            remove_spikes=self.hydro.get("remove_spikes", False),
-            fold_memory_tail=self.solver.get("fold_memory_tail", True),
+            interaction=self.hydro.interaction,
+            gravity_in_stiffness=self.hydro.gravity_in_stiffness,
+            remove_spikes=self.hydro.remove_spikes,
+            fold_memory_tail=self.solver.fold_memory_tail,
         )
 
     def waves(self, seed: int | np.random.SeedSequence | None = None) -> WaveComponents:
         """The sea's components for the scenario's single heading; ``seed``
         (default: ``[sea] seed``) fixes an irregular sea's realisation."""
         sea, heading = self.sea, self.single_heading()
-        if sea["spectrum"] == "regular":
-            amplitude = sea.get("amplitude", sea.get("height", 0.0) / 2)
-            omega = sea.get("omega", 2 * np.pi / sea.get("period", 1.0))
-            return regular_wave(amplitude, omega, heading, sea.get("phase", 0.0))
+        if sea.spectrum == "regular":
+            amplitude = sea.amplitude if sea.amplitude is not None else sea.height / 2
+            omega = sea.omega if sea.omega is not None else 2 * np.pi / sea.period
+            return regular_wave(amplitude, omega, heading, sea.phase)
         return irregular_sea(
-            sea["spectrum"],
-            sea["hs"],
-            sea["tp"],
+            sea.spectrum,
+            sea.hs,
+            sea.tp,
             heading=heading,
-            omega_min=sea["omega_min"],
-            omega_max=sea["omega_max"],
-            components=sea["components"],
-            seed=sea.get("seed", 0) if seed is None else seed,
-            gamma=sea.get("gamma", 3.3),
-            frequencies=sea.get("frequencies", "random"),
-            spreading=sea.get("spreading"),
+            omega_min=sea.omega_min,
+            omega_max=sea.omega_max,
+            components=sea.components,
+            seed=sea.seed if seed is None else seed,
+            gamma=sea.gamma,
+            frequencies=sea.frequencies,
+            spreading=sea.spreading,
         )
 
+    def impact_names(self) -> list[str]:
+        """Each impact's name (``impact K`` where none is given)."""
+        return [i.name or f"impact {k + 1}" for k, i in enumerate(self.impacts)]
+
     def impact_loads(self) -> list[Impact]:
-        index = {m["name"]: k for k, m in enumerate(self.modules)}
+        """The impacts as loads on the modules (module indices)."""
+        index = {m.name: k for k, m in enumerate(self.modules)}
         return [
             Impact(
-                index[i["module"]],
-                i["position"],
-                i["force"],
-                i["start"],
-                i["duration"],
-                i.get("shape", "rectangular"),
-                i.get("series", np.zeros((0, 2))),
+                index[i.module],
+                np.array(i.position),
+                np.array(i.force),
+                i.start,
+                i.duration,
+                i.shape,
+                np.array(i.series) if i.series is not None else np.zeros((0, 2)),
             )
             for i in self.impacts
         ]

@@ -14,7 +14,7 @@ from .errors import InputError
 from .hydro import DOF_NAMES, statespace
 from .hydro.passivity import PassivityError
 from .hydro.statespace import StateSpace, fit_kernel
-from .scenario import DEFAULT_STATE_SPACE_TOLERANCE, Scenario
+from .scenario import Scenario
 from .sea import WaveComponents
 from .solver import solve_cummins
 from .structure import Structure
@@ -42,7 +42,7 @@ def wave_force(
         force[start : start + chunk.size] = (
             np.exp(1j * np.outer(chunk, waves.omega)) @ phasors
         ).real
-    return force * ramp_factor(t, scenario.time.get("ramp", 0.0))[:, None]
+    return force * ramp_factor(t, scenario.time.ramp)[:, None]
 
 
 def labels(structure: Structure) -> dict[str, list[str]]:
@@ -56,9 +56,8 @@ def labels(structure: Structure) -> dict[str, list[str]]:
 
 
 def memory_lags(scenario: Scenario) -> np.ndarray:
-    """Kernel sample times (s): 0 to ``[solver] memory`` (default 60 s) by ``[time] dt``."""
-    dt = scenario.time["dt"]
-    return np.arange(round(scenario.solver.get("memory", 60.0) / dt) + 1) * dt
+    """Kernel sample times (s): 0 to ``[solver] memory`` by ``[time] dt``."""
+    return scenario.solver.memory_lags(scenario.time.dt)
 
 
 def model_arrays(structure: Structure, scenario: Scenario) -> dict[str, Any]:
@@ -80,10 +79,10 @@ def model_arrays(structure: Structure, scenario: Scenario) -> dict[str, Any]:
         kernel=contiguous(structure.kernel(lags)[:, free][:, :, free]),
         output_displacement=contiguous(d[:, free]) if d.size else None,
         output_velocity=contiguous(e[:, free]) if e.size else None,
-        scheme=solver.get("scheme", "newmark"),
-        beta=solver.get("beta"),
-        gamma=solver.get("gamma"),
-        rho_inf=solver.get("rho_inf"),
+        scheme=solver.scheme,
+        beta=solver.beta,
+        gamma=solver.gamma,
+        rho_inf=solver.rho_inf,
     )
 
 
@@ -103,11 +102,9 @@ def radiation_fit(scenario: Scenario, kernel: np.ndarray) -> StateSpace | None:
     so the cases of a campaign fit once, and each is stored in :mod:`vlfs.cache`
     (a fit is the same in every run), so later runs do not fit again."""
     solver = scenario.solver
-    if solver.get("radiation", "convolution") != "state-space":
+    if solver.radiation != "state-space":
         return None
-    tolerance = solver.get("state_space_tolerance", DEFAULT_STATE_SPACE_TOLERANCE)
-    passive = bool(solver.get("state_space_passive", True))
-    dt = scenario.time["dt"]
+    tolerance, passive, dt = solver.tolerance, solver.passive, scenario.time.dt
     key = hashlib.sha256(
         kernel.tobytes() + np.array([dt, tolerance, passive, *kernel.shape]).tobytes()
     ).digest()
@@ -157,11 +154,9 @@ def radiation_attributes(scenario: Scenario, fit: StateSpace | None) -> dict[str
         return {"radiation": "convolution"}
     return {
         "radiation": "state-space",
-        "state_space_tolerance": float(
-            scenario.solver.get("state_space_tolerance", DEFAULT_STATE_SPACE_TOLERANCE)
-        ),
+        "state_space_tolerance": scenario.solver.tolerance,
         "state_space_states": fit.states,
-        "state_space_passive": int(bool(scenario.solver.get("state_space_passive", True))),
+        "state_space_passive": int(scenario.solver.passive),
         "state_space_error": fit.error,
         "state_space_correction": fit.correction,
         "state_space_kernel_error": fit.kernel_error,
@@ -186,9 +181,8 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
 
     heading = scenario.single_heading()
     structure = scenario.structure()
-    dt, duration = scenario.time["dt"], scenario.time["duration"]
-    t = np.arange(round(duration / dt) + 1) * dt
-    solver = scenario.solver
+    dt = scenario.time.dt
+    t = scenario.time.samples()
 
     waves = scenario.waves() if waves is None else waves
     impacts = scenario.impact_loads()
@@ -197,10 +191,7 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         impact_history[:, k] = np.outer(impact.factor(t), impact.force)
 
     def external_force(t: np.ndarray) -> np.ndarray:
-        force = wave_force(structure, scenario, t, waves)
-        for impact in impacts:
-            load = structure.point_load(impact.module, impact.position, impact.force)
-            force += np.outer(impact.factor(t), load)
+        force = wave_force(structure, scenario, t, waves) + structure.impact_force(impacts, t)
         return np.ascontiguousarray(force[:, structure.free])
 
     model = model_arrays(structure, scenario)
@@ -237,7 +228,7 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
             "wave_elevation": (
                 ("time",),
                 waves.elevation(0.0, 0.0, t, hydro.g, hydro.water_depth)
-                * ramp_factor(t, scenario.time.get("ramp", 0.0)),
+                * ramp_factor(t, scenario.time.ramp),
                 {"units": "m"},
             ),
             "impact_force": (("time", "impact", "direction"), impact_history, {"units": "N"}),
@@ -245,13 +236,13 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         coords={
             "time": ("time", t, {"units": "s"}),
             **labels(structure),
-            "impact": [i.get("name", f"impact {k + 1}") for k, i in enumerate(scenario.impacts)],
+            "impact": scenario.impact_names(),
         },
         attrs={
             "title": scenario.title,
             "heading_deg": heading,
-            "seed": int(scenario.sea.get("seed", 0)),
-            "scheme": solver.get("scheme", "newmark"),
+            "seed": scenario.sea.seed,
+            "scheme": scenario.solver.scheme,
             "memory_s": float(memory_lags(scenario)[-1]),
             **radiation_attributes(scenario, fit),
             "vlfs_version": __version__,

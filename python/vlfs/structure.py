@@ -25,6 +25,7 @@ import numpy as np
 from .errors import InputError
 from .hydro import HydroDB
 from .hydro.retardation import fold_tail
+from .impacts import Impact
 from .sea import WaveComponents, wavenumber
 
 
@@ -79,13 +80,26 @@ class Module:
 
 
 @dataclass(frozen=True)
-class Link:
-    """A connector (``between`` two module indices) or, with ``between = (m,)``,
-    a mooring to the ground; ``position`` global (m), ``stiffness`` (N/m) and
-    ``damping`` (N s/m) per global direction x, y, z."""
+class Connector:
+    """Linear springs and dashpots between two modules (indices ``modules``) at the
+    global point ``position`` (m): ``stiffness`` (N/m) and ``damping`` (N s/m) per
+    global direction x, y, z."""
 
     name: str
-    between: tuple[int, ...]
+    modules: tuple[int, int]
+    position: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass(frozen=True)
+class Mooring:
+    """Linear springs and dashpots from the global point ``position`` (m) of module
+    ``module`` (index) to the ground: ``stiffness`` (N/m) and ``damping`` (N s/m)
+    per global direction x, y, z."""
+
+    name: str
+    module: int
     position: np.ndarray
     stiffness: np.ndarray
     damping: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -98,8 +112,8 @@ class Structure:
         self,
         hydro: HydroDB,
         modules: Sequence[Module],
-        connectors: Sequence[Link] = (),
-        moorings: Sequence[Link] = (),
+        connectors: Sequence[Connector] = (),
+        moorings: Sequence[Mooring] = (),
         *,
         interaction: bool = False,
         gravity_in_stiffness: bool | None = None,
@@ -216,19 +230,20 @@ class Structure:
 
     # --- links ---------------------------------------------------------------------
 
-    def stretch(self, link: Link) -> np.ndarray:
-        """``L`` (3 x 6N): the link's relative displacement ``u_b - u_a`` (or ``u_a``
-        for a mooring) as a function of the global DOFs."""
+    def stretch(self, link: Connector | Mooring) -> np.ndarray:
+        """``L`` (3 x 6N): a connector's relative displacement ``u_b - u_a``, or a
+        mooring's displacement ``u``, at its point as a function of the global DOFs."""
         out = np.zeros((3, self.n_dof))
-        sign = -1.0 if len(link.between) == 2 else 1.0
-        for k, m in enumerate(link.between):
+        ends = link.modules if isinstance(link, Connector) else (link.module,)
+        for k, m in enumerate(ends):
             g = point_motion(np.asarray(link.position) - self.reference_points[m])
-            out[:, 6 * m : 6 * m + 6] += (sign if k == 0 else 1.0) * g
+            out[:, 6 * m : 6 * m + 6] += (-1.0 if len(ends) == 2 and k == 0 else 1.0) * g
         return out
 
     def _link_matrix(self, kind: str) -> np.ndarray:
         total = np.zeros((self.n_dof, self.n_dof))
-        for link in self.connectors + self.moorings:
+        links: list[Connector | Mooring] = [*self.connectors, *self.moorings]
+        for link in links:
             lmat = self.stretch(link)
             total += lmat.T @ np.diag(getattr(link, kind)) @ lmat
         return total
@@ -249,6 +264,14 @@ class Structure:
             np.asarray(position) - self.reference_points[module]
         ).T @ np.asarray(force, dtype=float)
         return out
+
+    def impact_force(self, impacts: Sequence[Impact], t: np.ndarray) -> np.ndarray:
+        """Generalized force (n_t, 6N) of ``impacts`` at the times ``t`` (s)."""
+        force = np.zeros((np.size(t), self.n_dof))
+        for impact in impacts:
+            load = self.point_load(impact.module, impact.position, impact.force)
+            force += np.outer(impact.factor(t), load)
+        return force
 
     # --- waves -------------------------------------------------------------------
 

@@ -1,0 +1,395 @@
+"""Declared keys of the scenario tables: each key once, with its kind, default, unit,
+allowed range and a one-line description.
+
+A table is a frozen dataclass whose fields are made by :func:`key`; :func:`parse_table`
+checks a TOML table against it, and :mod:`vlfs.schema` writes the key reference
+from the same declarations. An error names the file, the line where the TOML
+text has it, the table and the key, and what was expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol, TypeVar
+
+from .errors import InputError
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Where:
+    """Where a value sits: the scenario's ``source``, the table's ``label``
+    (``[time]``, ``[[module]] #2 (M2)``) and the line of each of its keys."""
+
+    source: str
+    label: str
+    lines: Mapping[str | None, int] = dataclasses.field(default_factory=dict)
+
+    def place(self, key: str | None = None) -> str:
+        """``source:line`` of ``key`` (of the table's header when the text does not
+        have the key, or ``key`` is None), or ``source`` when no line is known."""
+        line = self.lines.get(key, self.lines.get(None))
+        return f"{self.source}:{line}" if line else self.source
+
+    def at(self, key: str | None = None) -> str:
+        """``source:line: label key``, the prefix of an error about ``key``
+        (about the table when ``key`` is None)."""
+        return f"{self.place(key)}: {self.label}" + (f" {key}" if key else "")
+
+    def error(self, key: str | None, message: str) -> InputError:
+        """An :class:`InputError` about ``key``: ``source:line: label key message``."""
+        return InputError(f"{self.at(key)} {message}")
+
+
+class Kind(Protocol):
+    """What a key holds: how a TOML value is checked and converted, and its description."""
+
+    def check(self, where: Where, key: str, value: Any) -> Any: ...
+
+    def describe(self) -> str: ...
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@dataclass(frozen=True)
+class Number:
+    """A finite number (int or float in TOML), as a float; ``positive`` means > 0,
+    ``minimum``/``maximum`` are inclusive and ``below`` exclusive bounds."""
+
+    positive: bool = False
+    minimum: float | None = None
+    maximum: float | None = None
+    below: float | None = None
+
+    def bounds(self) -> str:
+        """The allowed range in words (``> 0``, ``in [0, 1]``, ``>= 0.5``), or ``""``."""
+        if self.minimum is not None and self.maximum is not None:
+            return f"in [{self.minimum:g}, {self.maximum:g}]"
+        parts = ["> 0"] if self.positive else []
+        if self.minimum is not None:
+            parts.append(f">= {self.minimum:g}")
+        if self.maximum is not None:
+            parts.append(f"<= {self.maximum:g}")
+        if self.below is not None:
+            parts.append(f"< {self.below:g}")
+        return " and ".join(parts)
+
+    def check(self, where: Where, key: str, value: Any) -> float:
+        if not _is_number(value) or not math.isfinite(value):
+            raise where.error(key, f"must be a finite number, got {value!r}")
+        if self.minimum is not None and self.maximum is not None:
+            if not self.minimum <= value <= self.maximum:
+                interval = f"[{self.minimum:g}, {self.maximum:g}]"
+                raise where.error(key, f"must be in {interval}, got {value!r}")
+        if self.positive and not value > 0:
+            raise where.error(key, f"must be > 0, got {value!r}")
+        if self.minimum is not None and value < self.minimum:
+            raise where.error(key, f"must be >= {self.minimum:g}, got {value!r}")
+        if self.maximum is not None and value > self.maximum:
+            raise where.error(key, f"must be <= {self.maximum:g}, got {value!r}")
+        if self.below is not None and not value < self.below:
+            raise where.error(key, f"must be < {self.below:g}, got {value!r}")
+        return float(value)
+
+    def describe(self) -> str:
+        bounds = self.bounds()
+        return f"number {bounds}" if bounds else "number"
+
+
+@dataclass(frozen=True)
+class Integer:
+    """An integer >= ``minimum``."""
+
+    minimum: int = 0
+
+    def check(self, where: Where, key: str, value: Any) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < self.minimum:
+            raise where.error(key, f"must be an integer >= {self.minimum}, got {value!r}")
+        return value
+
+    def describe(self) -> str:
+        return f"integer >= {self.minimum}"
+
+
+@dataclass(frozen=True)
+class Text:
+    """A string, one of ``choices`` when given."""
+
+    choices: tuple[str, ...] | None = None
+
+    def check(self, where: Where, key: str, value: Any) -> str:
+        if not isinstance(value, str) or (self.choices is not None and value not in self.choices):
+            expected = f"one of {self.choices}" if self.choices else "a string"
+            raise where.error(key, f"must be {expected}, got {value!r}")
+        return value
+
+    def describe(self) -> str:
+        if self.choices is None:
+            return "string"
+        return "one of " + ", ".join(f'`"{c}"`' for c in self.choices)
+
+
+@dataclass(frozen=True)
+class Boolean:
+    """``true`` or ``false``."""
+
+    def check(self, where: Where, key: str, value: Any) -> bool:
+        if not isinstance(value, bool):
+            raise where.error(key, f"must be true or false, got {value!r}")
+        return value
+
+    def describe(self) -> str:
+        return "true or false"
+
+
+@dataclass(frozen=True)
+class Vector:
+    """A list of ``length`` finite numbers (>= 0 with ``nonnegative``), as a tuple of floats."""
+
+    length: int = 3
+    nonnegative: bool = False
+
+    def check(self, where: Where, key: str, value: Any) -> tuple[float, ...]:
+        if (
+            not isinstance(value, list)
+            or len(value) != self.length
+            or not all(map(_is_number, value))
+        ):
+            raise where.error(key, f"must be a list of {self.length} numbers, got {value!r}")
+        if not all(math.isfinite(v) and (v >= 0 or not self.nonnegative) for v in value):
+            condition = " and >= 0" if self.nonnegative else ""
+            raise where.error(key, f"must be finite{condition}, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def describe(self) -> str:
+        return f"list of {self.length} numbers" + (" >= 0" if self.nonnegative else "")
+
+
+@dataclass(frozen=True)
+class Table:
+    """A list of rows of ``width`` numbers each (at least ``rows`` of them), as a
+    tuple of tuples; ``names`` says what each column is."""
+
+    width: int
+    names: str
+    rows: int = 1
+
+    def check(self, where: Where, key: str, value: Any) -> tuple[tuple[float, ...], ...]:
+        shaped = isinstance(value, list) and len(value) >= self.rows
+        rows = value if shaped else []
+        if not shaped or not all(
+            isinstance(r, list) and len(r) == self.width and all(map(_is_number, r)) for r in rows
+        ):
+            raise where.error(key, f"must be a list of {self.names}, got {value!r}")
+        if not all(math.isfinite(v) for r in rows for v in r):
+            raise where.error(key, f"must be finite, got {value!r}")
+        return tuple(tuple(float(v) for v in r) for r in rows)
+
+    def describe(self) -> str:
+        return f"list of {self.names}"
+
+
+@dataclass(frozen=True)
+class Headings:
+    """A number or a non-empty list of distinct numbers (deg), as a tuple of floats."""
+
+    def check(self, where: Where, key: str, value: Any) -> tuple[float, ...]:
+        values = value if isinstance(value, list) else [value]
+        if not values:
+            raise where.error(key, "must be a number or a non-empty list of numbers")
+        headings = tuple(Number().check(where, key, v) for v in values)
+        if len(set(headings)) != len(headings):
+            raise where.error(key, f"must not repeat a heading, got {value!r}")
+        return headings
+
+    def describe(self) -> str:
+        return "number or list of numbers"
+
+
+@dataclass(frozen=True)
+class Names:
+    """A list of strings, each one of ``choices`` (``count`` of them when given),
+    as a tuple."""
+
+    choices: tuple[str, ...] | None = None
+    count: int | None = None
+    what: str = "names"
+
+    def check(self, where: Where, key: str, value: Any) -> tuple[str, ...]:
+        if (
+            not isinstance(value, list)
+            or (self.count is not None and len(value) != self.count)
+            or not all(isinstance(v, str) for v in value)
+            or (self.choices is not None and not all(v in self.choices for v in value))
+        ):
+            raise where.error(key, f"must be {self.describe()}, got {value!r}")
+        return tuple(value)
+
+    def describe(self) -> str:
+        count = f"{self.count} " if self.count is not None else ""
+        among = ""
+        if self.choices is not None:
+            among = " (" + ", ".join(f'`"{c}"`' for c in self.choices) + ")"
+        return f"list of {count}{self.what}{among}"
+
+
+@dataclass(frozen=True)
+class Key:
+    """A declared key: its ``kind``, ``unit``, one-line ``description`` and, when
+    the default depends on other keys, the text that says so (``default_text``)."""
+
+    kind: Kind
+    unit: str
+    description: str
+    default_text: str | None = None
+
+
+def key(
+    kind: Kind,
+    description: str,
+    *,
+    unit: str = "",
+    default: Any = dataclasses.MISSING,
+    default_text: str | None = None,
+) -> Any:
+    """A dataclass field declaring a scenario key; without ``default`` the key is required."""
+    return dataclasses.field(
+        default=default,
+        metadata={"key": Key(kind, unit, description, default_text)},
+    )
+
+
+class Declared(Protocol):
+    """A table class: a frozen dataclass of :func:`key` fields."""
+
+    TABLE: ClassVar[str]
+    ARRAY: ClassVar[bool]
+    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+
+
+def declared_keys(table: type) -> dict[str, tuple[Key, dataclasses.Field[Any]]]:
+    """The keys of a table class, in declaration order."""
+    return {
+        f.name: (f.metadata["key"], f) for f in dataclasses.fields(table) if "key" in f.metadata
+    }
+
+
+def is_required(field: dataclasses.Field[Any]) -> bool:
+    return field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING
+
+
+def parse_table(table: type[T], raw: Any, where: Where) -> T:
+    """``raw`` (a TOML table) checked against ``table``'s declarations: an unknown
+    key, a missing required key or a value of the wrong kind is an
+    :class:`InputError` naming them; then the table's own ``validate(where)``."""
+    if not isinstance(raw, Mapping):
+        raise where.error(None, "must be a table")
+    keys = declared_keys(table)
+    values = {}
+    for name, value in raw.items():
+        if name not in keys:
+            raise InputError(
+                f"{where.place(name)}: unknown key {name!r} in {where.label}; "
+                f"expected one of {sorted(keys)}"
+            )
+        values[name] = keys[name][0].kind.check(where, name, value)
+    for name, (_, field) in keys.items():
+        if is_required(field) and name not in values:
+            raise where.error(None, f"needs {name!r}")
+    parsed = table(**values)
+    validate: Callable[[Where], None] | None = getattr(parsed, "validate", None)
+    if validate is not None:
+        validate(where)
+    return parsed
+
+
+def given(parsed: Any) -> dict[str, Any]:
+    """The keys of a parsed table that differ from their defaults, as TOML values
+    (tuples as lists): what a table written back to TOML must hold."""
+    out = {}
+    for name, (_, field) in declared_keys(type(parsed)).items():
+        value = getattr(parsed, name)
+        if is_required(field) or value != field.default:
+            out[name] = _as_toml(value)
+    return out
+
+
+def _as_toml(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_as_toml(v) for v in value]
+    return value
+
+
+_HEADER = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.-]+)\s*\]\]?")
+_KEY = re.compile(r"^\s*([A-Za-z0-9_-]+)\s*=")
+
+
+def key_lines(text: str) -> dict[tuple[str, int | None], dict[str | None, int]]:
+    """The line (from 1) of each table header and key of a TOML ``text``:
+    ``{(table, index): {key: line}}`` with ``index`` the position of an
+    array-of-tables entry (``None`` for a plain table) and ``None`` as the key of
+    the header's line. Top-level keys are under ``("", None)``. Keys inside
+    inline tables and dotted keys are not located (their table's line is used)."""
+    lines: dict[tuple[str, int | None], dict[str | None, int]] = {("", None): {}}
+    counts: dict[str, int] = {}
+    current: tuple[str, int | None] = ("", None)
+    depth = 0  # open brackets of a multi-line array
+    for number, line in enumerate(text.splitlines(), start=1):
+        code = line.split("#", 1)[0]
+        if depth == 0:
+            header = _HEADER.match(code)
+            if header:
+                name = header.group(2)
+                if header.group(1) == "[[":
+                    index = counts.get(name, 0)
+                    counts[name] = index + 1
+                    current = (name, index)
+                else:
+                    current = (name, None)
+                lines.setdefault(current, {})[None] = number
+                continue
+            found = _KEY.match(code)
+            if found:
+                lines.setdefault(current, {}).setdefault(found.group(1), number)
+        depth = max(0, depth + code.count("[") - code.count("]"))
+    return lines
+
+
+def table_lines(
+    lines: Mapping[tuple[str, int | None], Mapping[str | None, int]],
+    table: str,
+    index: int | None,
+) -> Mapping[str | None, int]:
+    """The lines of one table's keys, from :func:`key_lines` (empty when unknown)."""
+    return lines.get((table, index), {})
+
+
+def describe_default(key: Key, field: dataclasses.Field[Any]) -> str:
+    """The default as the key reference shows it: ``required``, the text that
+    says what it depends on, or the value."""
+    if key.default_text is not None:
+        return key.default_text
+    if is_required(field):
+        return "required"
+    value = field.default
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'`"{value}"`'
+    if isinstance(value, tuple):
+        return f"`{list(value)}`" if value else "`[]`"
+    return f"`{value:g}`" if isinstance(value, float) else f"`{value}`"
+
+
+def join(items: Sequence[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
