@@ -1,4 +1,5 @@
-"""Command line: ``vlfs run``, ``vlfs plot``, ``vlfs rao``, ``vlfs bem``, ``vlfs demo``."""
+"""Command line: ``vlfs run``, ``montecarlo``, ``extremes``, ``plot``, ``rao``, ``schema``,
+``bem`` and ``demo``."""
 
 from __future__ import annotations
 
@@ -15,14 +16,15 @@ from .errors import VlfsError
 
 
 def _run(args: argparse.Namespace) -> int:
+    from .atomic import write_netcdf
+    from .load_cases import run_load_cases, summary_table
     from .plots import plot_connector_loads
     from .scenario import Scenario
-    from .study import run_study, summary_table, write_atomically
 
     scenario = Scenario.from_toml(args.scenario)
-    data = run_study(scenario)
+    data = run_load_cases(scenario)
     output = args.output or Path(args.scenario).with_suffix(".nc").name
-    path = write_atomically(data, Path(output))
+    path = write_netcdf(data, Path(output))
     print(summary_table(data))
     print(f"wrote {path}")
     if args.plot:
@@ -44,9 +46,9 @@ def _connect(address: str):
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
+    from .atomic import write_netcdf
     from .montecarlo import montecarlo
     from .scenario import Scenario
-    from .study import write_atomically
 
     scenario = Scenario.from_toml(args.scenario)
     output = Path(args.output or Path(args.scenario).with_suffix(".campaign.nc").name)
@@ -73,7 +75,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     data = xr.concat(runs, dim="heading", combine_attrs="drop_conflicts").assign_coords(
         heading=("heading", scenario.headings, {"units": "deg"})
     )
-    write_atomically(data, output)
+    write_netcdf(data, output)
     peak = data["max"].max("seed") / 1e6
     print(f"{'heading':>7} {'case':>12} {'conn':>5} {'dir':>3} {'max over seeds MN':>18}")
     for h in data.heading.values:
@@ -187,6 +189,21 @@ def _rao(args: argparse.Namespace) -> int:
     return 0
 
 
+def _schema(args: argparse.Namespace) -> int:
+    from .schema import scenario_reference
+
+    text = scenario_reference()
+    if args.output is None:
+        print(text, end="")
+        return 0
+    try:
+        args.output.write_text(text)
+    except OSError as err:
+        raise VlfsError(f"{args.output}: cannot be written: {err}") from None
+    print(f"wrote {args.output}")
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -263,6 +280,12 @@ def parser() -> argparse.ArgumentParser:
     rao.add_argument("--omega-max", type=float, default=1.5, help="rad/s")
     rao.add_argument("--count", type=int, default=14)
     rao.set_defaults(handler=_rao)
+
+    schema = commands.add_parser(
+        "schema", help="the scenario-file key reference (Markdown): tables, keys, defaults, units"
+    )
+    schema.add_argument("-o", "--output", type=Path, help="write it to this file (default: print)")
+    schema.set_defaults(handler=_schema)
 
     commands.add_parser(
         "bem",
