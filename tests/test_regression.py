@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from vlfs.load_cases import run_load_cases
 from vlfs.montecarlo import montecarlo
 from vlfs.scenario import Scenario
 from vlfs.simulate import simulate
-from vlfs.study import run_study
 
 ROOT = Path(__file__).parent.parent
 GOLDEN = np.load(Path(__file__).parent / "data" / "regression" / "golden.npz")
@@ -58,7 +58,7 @@ def ordered(data, *dims: str) -> np.ndarray:
 
 
 def test_the_papers_study_is_unchanged():
-    study = run_study(paper_variant())
+    study = run_load_cases(paper_variant())
     force = ordered(study.connector_force, "heading", "case", "time", "connector", "direction")
     motion = ordered(study.motion, "heading", "case", "time", "module", "dof")
     assert_matches("paper_connector_force", force[:, :, ::EVERY])
@@ -103,7 +103,7 @@ def test_a_campaign_is_unchanged():
 @pytest.mark.parametrize("name", ["sphere_chain", "rm3_regular_cic"])
 def test_the_test_scenarios_are_unchanged(name):
     key = {"sphere_chain": "sphere", "rm3_regular_cic": "rm3"}[name]
-    data = run_study(Scenario.from_toml(ROOT / "tests" / "scenarios" / f"{name}.toml"))
+    data = run_load_cases(Scenario.from_toml(ROOT / "tests" / "scenarios" / f"{name}.toml"))
     force = ordered(data.connector_force, "heading", "case", "time", "connector", "direction")
     motion = ordered(data.motion, "heading", "case", "time", "module", "dof")
     assert_matches(f"{key}_connector_force", force[:, :, ::EVERY])

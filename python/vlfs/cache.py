@@ -11,11 +11,13 @@ left alone: the cache never stops a run.
 from __future__ import annotations
 
 import os
-import tempfile
 import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TypeVar
+
+from .atomic import write_atomically
+from .errors import InputError
 
 T = TypeVar("T")
 
@@ -47,17 +49,8 @@ def cached(
             path.unlink(missing_ok=True)
     value = make()
     try:
-        root.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(suffix=".part", dir=root)
-        os.close(handle)
-        try:
-            save(value, Path(temporary))
-            with open(temporary, "rb+") as written:
-                os.fsync(written.fileno())
-            os.replace(temporary, path)
-        finally:
-            Path(temporary).unlink(missing_ok=True)
-    except OSError as err:
+        write_atomically(path, lambda temporary: save(value, temporary))
+    except (OSError, InputError) as err:
         warnings.warn(
             f"cannot write the cache entry {path} ({err}); set VLFS_CACHE_DIR to a "
             "writable folder, or to off",

@@ -1,10 +1,7 @@
-"""A scenario's study: every heading, with and without its impacts, in one dataset."""
+"""A scenario's load cases: every heading, with and without its impacts, in one dataset
+(what ``vlfs run`` computes)."""
 
 from __future__ import annotations
-
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
@@ -15,7 +12,7 @@ from .simulate import simulate
 CASES = ("waves", "waves+impact")
 
 
-def run_study(scenario: Scenario) -> xr.Dataset:
+def run_load_cases(scenario: Scenario) -> xr.Dataset:
     """Simulates each heading of ``scenario`` with waves only and, if it has
     impacts, with waves and impacts. Dimensions ``heading`` (deg) and ``case``
     are added to :func:`vlfs.simulate`'s variables."""
@@ -34,27 +31,6 @@ def run_study(scenario: Scenario) -> xr.Dataset:
     data = data.assign_coords(heading=("heading", scenario.headings, {"units": "deg"}))
     data.attrs.pop("heading_deg", None)
     return data
-
-
-def write_atomically(data: xr.Dataset, path: Path) -> Path:
-    """Writes NetCDF to a temporary file beside ``path``, flushes it to disk and
-    renames it into place, so a failure or a kill never leaves a partial file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(suffix=".nc.part", dir=path.parent)
-    os.close(handle)
-    try:
-        data.to_netcdf(temporary, engine="h5netcdf")
-        with open(temporary, "rb") as written:
-            os.fsync(written.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)  # mkstemp's 0600 is not what a results file wants
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def summary_table(data: xr.Dataset) -> str:
