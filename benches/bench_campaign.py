@@ -31,6 +31,7 @@ give both cases (waves, waves+impact) from one run by superposition.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import time
@@ -40,10 +41,9 @@ from pathlib import Path
 import numpy as np
 import vlfs
 import vlfs.reference
-from vlfs import _core
-from vlfs.montecarlo import _Campaign
+from vlfs.campaign.plan import CampaignPlan
 from vlfs.scenario import Scenario
-from vlfs.simulate import wave_force
+from vlfs.scenario_model import ScenarioModel
 
 STORM = 3 * 3600.0
 PAPER = Path(__file__).parents[1] / "examples" / "paper.toml"
@@ -59,30 +59,39 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+def plan_of(scenario: Scenario, duration: float, seeds: int, threads: int) -> CampaignPlan:
+    """The campaign of ``seeds`` seeds of ``duration`` s on ``threads`` threads."""
+    return CampaignPlan.make(
+        scenario, seeds, duration=duration, batch=seeds, threads=threads, histories=(), peaks=0
+    )
+
+
 def campaign_rate(
-    campaign: _Campaign, seeds: int, threads: int, repeats: int, **options: object
+    scenario: Scenario,
+    duration: float,
+    seeds: int,
+    threads: int,
+    repeats: int,
+    memory_block: int | None = None,
 ) -> float:
     """Seconds per step per seed of the Rust campaign once the memory is full:
     the best of ``repeats`` full runs minus the best of as many runs of 1,300
     steps (set-up and start-up), taken in turns (so a slow spell of the host
     falls on both), over the steps in between."""
-    arguments = campaign.arguments(list(range(seeds)))
-    schedule = dict(campaign.schedule(), discard=0)
+    plan = plan_of(scenario, duration, seeds, threads)
+    model = ScenarioModel.of(scenario, memory_block=memory_block).engine
+    waves = plan.seed_waves(plan.chunks[0])
+    schedule = dataclasses.replace(plan.schedule, discard=0)
 
     def seconds(n_steps: int) -> float:
         start = time.perf_counter()
-        _core.run_campaign(
-            **{**schedule, "n_steps": n_steps},
-            **arguments,
-            threads=threads,
-            **options,
-        )
+        model.run_seeds(waves, dataclasses.replace(schedule, n_steps=n_steps), threads=threads)
         return time.perf_counter() - start
 
-    short = 1300
-    pairs = [(seconds(short), seconds(campaign.n_steps)) for _ in range(repeats)]
+    short, n_steps = 1300, plan.schedule.n_steps
+    pairs = [(seconds(short), seconds(n_steps)) for _ in range(repeats)]
     best_short, best_long = (min(times) for times in zip(*pairs, strict=True))
-    return (best_long - best_short) / (seeds * (campaign.n_steps - short))
+    return (best_long - best_short) / (seeds * (n_steps - short))
 
 
 def reference_rate(scenario: Scenario, duration: float) -> float:
@@ -91,19 +100,19 @@ def reference_rate(scenario: Scenario, duration: float) -> float:
 
     def run(length: float) -> float:
         case = scenario.with_keys(time={"duration": length})
-        structure = case.structure()
-        campaign = _Campaign(case, length)
-        t = np.arange(campaign.n_steps) * campaign.dt
+        model = ScenarioModel.of(case)
+        t = case.time.samples()
         start = time.perf_counter()
-        force = wave_force(structure, case, t)[:, structure.free]
-        model = dict(campaign.model)
+        force = model.wave_force(t, case.waves())
+        arrays = {k: v for k, v in model.arrays.items() if k not in ("mass", "stiffness")}
         vlfs.reference.solve_cummins(
-            model.pop("mass"),
-            model.pop("stiffness"),
+            model.arrays["mass"],
+            model.arrays["stiffness"],
             force,
-            campaign.dt,
+            case.time.dt,
             store_states=False,
-            **model,
+            scheme=case.solver.scheme,
+            **arrays,
         )
         return time.perf_counter() - start
 
@@ -142,8 +151,8 @@ def main() -> None:
     warnings.simplefilter("ignore", UserWarning)  # sea components above the database's range
 
     scenario = paper_case(args.memory)
-    campaign = _Campaign(scenario, args.measure)
-    steps = round(STORM / campaign.dt) + 1
+    arrays = ScenarioModel.of(scenario).arrays
+    steps = round(STORM / scenario.time.dt) + 1
     cores = os.cpu_count() or 1
     print("machine")
     print(f"  cpu       {cpu_model()}, {cores} cores")
@@ -152,44 +161,35 @@ def main() -> None:
         f"  OPENBLAS_* {', '.join(k for k in os.environ if k.startswith('OPENBLAS')) or 'none set'}"
     )
     print(
-        f"case: {PAPER.name}, {campaign.model['mass'].shape[0]} DOF, "
-        f"{campaign.model['kernel'].shape[0]} lags, dt {campaign.dt} s; "
+        f"case: {PAPER.name}, {arrays['mass'].shape[0]} DOF, "
+        f"{arrays['kernel'].shape[0]} lags, dt {scenario.time.dt} s; "
         f"3-hour storm = {steps} steps"
     )
 
     rows = []
     per_step = reference_rate(paper_case(args.memory), args.reference_measure)
     rows.append(("numpy reference, 1 seed, 1 core", per_step))
-    variants = [
-        ("Rust direct", {"memory_block": 1}),
-        ("Rust blocked (32 steps)", {"memory_block": 32}),
-        ("Rust fast exact (FFT far lags)", {"memory_block": 0}),
+    variants: list[tuple[str, Scenario, int | None]] = [
+        ("Rust direct", scenario, 1),
+        ("Rust blocked (32 steps)", scenario, 32),
+        ("Rust fast exact (FFT far lags)", scenario, None),
     ]
-    cases = dict.fromkeys([label for label, _ in variants], campaign)
     fits = []
     for memory in args.state_space_memory:
         fitted = paper_case(memory).with_keys(solver={"radiation": "state-space"})
-        fitted_campaign = _Campaign(fitted, args.measure)
-        label = f"Rust state-space ({memory:g} s, {fitted_campaign.fit.states} states)"
-        variants.append((label, {}))
-        cases[label] = fitted_campaign
-        fits.append((memory, fitted_campaign.fit))
-    for label, options in variants:
-        case = cases[label]
-        rows.append(
-            (f"{label}, 1 seed, 1 thread", campaign_rate(case, 1, 1, args.repeats, **options))
-        )
-        rows.append(
-            (
-                f"{label}, {args.seeds} seeds, {cores} threads",
-                campaign_rate(case, args.seeds, cores, args.repeats, **options),
-            )
-        )
-    both = _Campaign(paper_case(args.memory, impacts=True), args.measure)
+        fit = ScenarioModel.of(fitted).fit
+        assert fit is not None
+        variants.append((f"Rust state-space ({memory:g} s, {fit.states} states)", fitted, None))
+        fits.append((memory, fit))
+    for label, case, block in variants:
+        for seeds, threads in ((1, 1), (args.seeds, cores)):
+            rate = campaign_rate(case, args.measure, seeds, threads, args.repeats, block)
+            rows.append((f"{label}, {seeds} seed(s), {threads} thread(s)", rate))
+    both = paper_case(args.memory, impacts=True)
     rows.append(
         (
             f"Rust fast exact, waves and waves+impact, {args.seeds} seeds, {cores} threads",
-            campaign_rate(both, args.seeds, cores, args.repeats),
+            campaign_rate(both, args.measure, args.seeds, cores, args.repeats),
         )
     )
     base = rows[0][1]

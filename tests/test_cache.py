@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from vlfs.hydro.statespace import StateSpace
+from vlfs.radiation import fitted, radiation_fit
 from vlfs.scenario import Scenario
-from vlfs.simulate import model_arrays, radiation_fit
+from vlfs.scenario_model import model_arrays
 
 HERE = Path(__file__).parent
-SIMULATE = sys.modules["vlfs.simulate"]
+RADIATION = sys.modules["vlfs.radiation"]
 
 
 def state_space(name: str) -> tuple[Scenario, np.ndarray]:
@@ -25,7 +26,7 @@ def state_space(name: str) -> tuple[Scenario, np.ndarray]:
 def cache_folder(tmp_path, monkeypatch) -> Path:
     """An empty cache folder, and no fit kept in memory."""
     monkeypatch.setenv("VLFS_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(SIMULATE, "_FITS", {})
+    fitted.cache_clear()
     return tmp_path / "cache"
 
 
@@ -44,12 +45,12 @@ def test_a_fit_is_read_back_from_the_cache_bit_for_bit(cache_folder, monkeypatch
     scenario, kernel = state_space("rm3_regular_cic.toml")
     first = radiation_fit(scenario, kernel)
     (entry,) = cache_folder.glob("statespace-*.npz")
-    SIMULATE._FITS.clear()
-    fit_kernel = SIMULATE.fit_kernel
-    monkeypatch.setattr(SIMULATE, "fit_kernel", refuse)
+    fitted.cache_clear()
+    fit_kernel = RADIATION.fit_kernel
+    monkeypatch.setattr(RADIATION, "fit_kernel", refuse)
     assert same(radiation_fit(scenario, kernel), first)
     # another tolerance is another entry
-    monkeypatch.setattr(SIMULATE, "fit_kernel", fit_kernel)
+    monkeypatch.setattr(RADIATION, "fit_kernel", fit_kernel)
     scenario = scenario.with_keys(solver={"state_space_tolerance": 1e-2})
     with pytest.warns(UserWarning, match="passivity correction"):  # coarse: 2.9%
         radiation_fit(scenario, kernel)
@@ -61,7 +62,7 @@ def test_an_unreadable_entry_is_reported_and_made_again(cache_folder):
     first = radiation_fit(scenario, kernel)
     (entry,) = cache_folder.glob("statespace-*.npz")
     entry.write_bytes(b"not a fit")
-    SIMULATE._FITS.clear()
+    fitted.cache_clear()
     with pytest.warns(UserWarning, match="cannot be read"):
         again = radiation_fit(scenario, kernel)
     assert same(again, first) and same(StateSpace.load(entry), first)
@@ -77,6 +78,6 @@ def test_the_cache_can_be_turned_off_and_an_unwritable_folder_does_not_stop_a_ru
     blocked = tmp_path / "a file"
     blocked.write_text("")
     monkeypatch.setenv("VLFS_CACHE_DIR", str(blocked))
-    SIMULATE._FITS.clear()
+    fitted.cache_clear()
     with pytest.warns(UserWarning, match="cannot write the cache entry"):
         assert radiation_fit(scenario, kernel) is not None

@@ -102,7 +102,7 @@ def test_folded_memory_tail_stops_the_unmoored_chain_drifting_away_in_a_long_sto
 def test_the_five_modules_keep_bitwise_identical_kernels_after_folding():
     # The engine convolves identical uncoupled modules together only when their
     # kernel blocks are bitwise equal; folding the tail must not break that.
-    from vlfs.simulate import model_arrays
+    from vlfs.scenario_model import model_arrays
 
     scenario = Scenario.from_toml(PAPER).with_heading(0.0)
     kernel = model_arrays(scenario.structure(), scenario)["kernel"]

@@ -12,11 +12,13 @@ from scipy.linalg import expm
 from vlfs.errors import InputError
 from vlfs.hydro.passivity import PassivityError
 from vlfs.hydro.retardation import kernel_from_damping
-from vlfs.hydro.statespace import fit_kernel, read_ss
+from vlfs.hydro.statespace import DEFAULT_TOLERANCE, fit_kernel, read_ss
 from vlfs.hydro.wamit import read_wamit_1
 from vlfs.montecarlo import montecarlo
-from vlfs.scenario import DEFAULT_STATE_SPACE_TOLERANCE, Scenario
-from vlfs.simulate import model_arrays, radiation_fit, simulate
+from vlfs.radiation import fitted, radiation_fit
+from vlfs.scenario import Scenario
+from vlfs.scenario_model import model_arrays
+from vlfs.simulate import simulate
 
 
 def test_an_exponential_kernel_is_found_to_be_one_state():
@@ -72,8 +74,8 @@ def test_a_memory_no_residue_correction_makes_passive_is_refused_naming_the_key(
     def unfixable(*args, **kwargs):
         raise PassivityError("no correction of the residues makes the memory passive")
 
-    monkeypatch.setattr(sys.modules["vlfs.simulate"], "fit_kernel", unfixable)
-    monkeypatch.setattr(sys.modules["vlfs.simulate"], "_FITS", {})
+    monkeypatch.setattr(sys.modules["vlfs.radiation"], "fit_kernel", unfixable)
+    fitted.cache_clear()
     monkeypatch.setenv("VLFS_CACHE_DIR", "off")  # an earlier test's fit is not read back
     scenario = paper(0.0, "state-space")
     kernel = model_arrays(scenario.structure(), scenario)["kernel"]
@@ -188,7 +190,7 @@ def test_the_paper_module_fit_is_modal_with_its_orders_per_entry():
     assert np.count_nonzero(fit.b) == modes and np.all(np.count_nonzero(fit.b, axis=1) <= 1)
     assert np.all(np.count_nonzero(fit.c, axis=0) <= 1)
     # the Markov parameters reproduce the kernel to about the frequency tolerance
-    assert fit.kernel_error < 5 * DEFAULT_STATE_SPACE_TOLERANCE
+    assert fit.kernel_error < 5 * DEFAULT_TOLERANCE
 
 
 def memory_damping(fit, kernel: np.ndarray, dt: float, states: int, points: int) -> np.ndarray:
@@ -220,7 +222,7 @@ def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
     raw = fit_kernel(kernel, dt, passive=False)
     passive = fit_kernel(kernel, dt)
     assert raw.correction == 0.0 and 0.0 < passive.correction < 0.01
-    assert raw.error <= DEFAULT_STATE_SPACE_TOLERANCE  # the order selection's promise
+    assert raw.error <= DEFAULT_TOLERANCE  # the order selection's promise
     assert passive.states == raw.states
     lowest_raw = np.linalg.eigvalsh(memory_damping(raw, kernel, dt, raw.states, points))[:, 0]
     lowest = np.linalg.eigvalsh(memory_damping(passive, kernel, dt, passive.states, points))[:, 0]
@@ -256,7 +258,7 @@ def test_ten_minutes_of_head_seas_keep_the_x_loads_within_one_percent():
         paper(0.0, "convolution", False), [0], duration=600.0, histories=[0], progress=False
     )
     loads = {}
-    for tolerance in (DEFAULT_STATE_SPACE_TOLERANCE, 5e-3):
+    for tolerance in (DEFAULT_TOLERANCE, 5e-3):
         scenario = paper(0.0, "state-space", False).with_keys(
             solver={"state_space_tolerance": tolerance}
         )
@@ -264,7 +266,7 @@ def test_ten_minutes_of_head_seas_keep_the_x_loads_within_one_percent():
         loads[tolerance] = fitted.connector_force.sel(history_seed=0).values
     reference = exact.connector_force.sel(history_seed=0).values
     worst = {k: np.nanmax(rms_difference(reference, v)[:, 0]) for k, v in loads.items()}
-    assert worst[DEFAULT_STATE_SPACE_TOLERANCE] < 0.01, worst
+    assert worst[DEFAULT_TOLERANCE] < 0.01, worst
     assert worst[5e-3] > 0.02, worst
 
 

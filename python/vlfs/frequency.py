@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from .scenario import Scenario
-from .simulate import labels, memory_lags
+from .simulate import labels
 
 
 def _interpolate(omega_table: np.ndarray, values: np.ndarray, omega: np.ndarray) -> np.ndarray:
@@ -48,7 +48,7 @@ def rao(scenario: Scenario, omega: np.ndarray, *, radiation: str = "database") -
         added = _interpolate(table, structure.added_mass(), omega)
         radiation_damping = _interpolate(table, structure.radiation_damping(), omega)
     elif radiation == "kernel":
-        lags = memory_lags(scenario)
+        lags = scenario.solver.memory_lags(scenario.time.dt)
         radiation_damping, shift = damping_and_added_mass_from_kernel(
             lags, structure.kernel(lags), omega
         )

@@ -47,6 +47,7 @@ from .declarations import (
     parse_table,
     table_lines,
 )
+from .engine import SCHEME_PARAMETERS, Scheme, scheme_from_name
 from .errors import InputError
 from .hydro import DOF_NAMES, HydroDB, read_hydro
 from .hydro.statespace import DEFAULT_TOLERANCE
@@ -56,7 +57,6 @@ from .structure import Connector, Module, Mooring, Structure
 
 #: ``[solver] radiation``: the exact (truncated) convolution or a state-space fit of it.
 RADIATION_CHOICES = ("convolution", "state-space")
-SCHEMES = ("newmark", "generalized-alpha", "rk4")
 SPECTRA = ("jonswap", "pm", "regular")
 
 
@@ -406,7 +406,7 @@ class SolverTable:
     ARRAY: ClassVar[bool] = False
 
     scheme: str = key(
-        Text(SCHEMES),
+        Text(tuple(SCHEME_PARAMETERS)),
         "time integration: implicit Newmark, implicit generalized-alpha, or WEC-Sim's "
         "explicit RK4 (for comparisons with WEC-Sim; not for campaigns)",
         default="newmark",
@@ -461,14 +461,14 @@ class SolverTable:
     )
 
     def validate(self, where: Where) -> None:
-        if self.rho_inf is not None and self.scheme != "generalized-alpha":
-            raise where.error("rho_inf", 'applies to scheme = "generalized-alpha"')
-        if self.scheme != "newmark" and (self.beta is not None or self.gamma is not None):
-            place = where.place("beta" if self.beta is not None else "gamma")
-            raise InputError(
-                f"{place}: {where.label} beta and gamma apply to scheme = "
-                f'"newmark" (not to "{self.scheme}")'
-            )
+        for name, parameters in SCHEME_PARAMETERS.items():
+            given = [p for p in parameters if getattr(self, p) is not None]
+            if given and name != self.scheme:
+                raise InputError(
+                    f"{where.place(given[0])}: {where.label} {' and '.join(parameters)} "
+                    f'appl{"ies" if len(parameters) == 1 else "y"} to scheme = "{name}" '
+                    f'(not to "{self.scheme}")'
+                )
         for name in ("state_space_tolerance", "state_space_passive"):
             if getattr(self, name) is not None and self.radiation != "state-space":
                 raise where.error(name, 'applies to radiation = "state-space"')
@@ -484,6 +484,10 @@ class SolverTable:
     def passive(self) -> bool:
         """Whether the state-space fit is made passive, given or default."""
         return True if self.state_space_passive is None else self.state_space_passive
+
+    def scheme_value(self) -> Scheme:
+        """The time-integration scheme with its parameters."""
+        return scheme_from_name(self.scheme, beta=self.beta, gamma=self.gamma, rho_inf=self.rho_inf)
 
     def memory_lags(self, dt: float) -> np.ndarray:
         """Kernel sample times (s): 0 to ``memory`` by ``dt``."""

@@ -1,0 +1,74 @@
+"""A campaign's results as one dataset: the statistics by case, seed, connector and
+direction, the peaks, the recorded histories and the attributes that say what ran."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..simulate import DIRECTIONS
+from .execution import Results
+from .plan import STATISTICS, CampaignPlan
+
+
+def campaign_dataset(plan: CampaignPlan, results: Results) -> xr.Dataset:
+    """The dataset :func:`vlfs.montecarlo` returns, from the chunks' ``results``."""
+    from .. import __version__
+
+    scenario, structure = plan.scenario, plan.model.structure
+    cases, seeds = list(plan.cases), list(plan.seeds)
+    joined = {
+        name: np.concatenate([results.pieces[c.number][name] for c in plan.chunks], axis=1)
+        for name in plan.results
+    }
+    n_conn = len(structure.connectors)
+    shape = (len(cases), len(seeds), n_conn, 3)
+    dims = ("case", "seed", "connector", "direction")
+    dt = scenario.time.dt
+    data = xr.Dataset(
+        {name: (dims, joined[name].reshape(shape), {"units": "N"}) for name in STATISTICS},
+        coords={
+            "case": cases,
+            "seed": seeds,
+            "connector": [c.name for c in structure.connectors],
+            "direction": list(DIRECTIONS),
+        },
+        attrs={
+            "title": scenario.title,
+            "heading_deg": scenario.single_heading(),
+            "duration_s": plan.duration,
+            "dt_s": dt,
+            "statistics_after_s": plan.schedule.discard * dt,
+            "seed_derivation": "numpy.random.SeedSequence(entropy=[sea] seed, spawn_key=(i,))",
+            "base_seed": scenario.sea.seed,
+            **plan.model.attributes(),
+            "vlfs_version": __version__,
+            "scenario": scenario.text,
+        },
+    )
+    peaks = plan.schedule.peaks
+    if peaks:
+        data["peaks"] = xr.DataArray(
+            joined["peaks"].reshape(*shape, peaks),
+            dims=(*dims, "rank"),
+            coords={"rank": np.arange(1, peaks + 1)},
+            attrs={"units": "N", "definition": "largest maxima between zero up-crossings"},
+        )
+        data["cycles"] = xr.DataArray(
+            joined["cycles"].reshape(shape),
+            dims=dims,
+            attrs={"definition": "complete zero up-crossing cycles in the record"},
+        )
+    if results.histories:
+        n_steps = plan.schedule.n_steps
+        kept = sorted({seed for _, seed in results.histories})
+        history = np.full((len(cases), len(kept), n_steps, n_conn, 3), np.nan)
+        for (case, seed), values in results.histories.items():
+            history[cases.index(case), kept.index(seed)] = values.reshape(n_steps, n_conn, 3)
+        data["connector_force"] = xr.DataArray(
+            history,
+            dims=("case", "history_seed", "time", "connector", "direction"),
+            coords={"history_seed": kept, "time": np.arange(n_steps) * dt},
+            attrs={"units": "N"},
+        )
+    return data.squeeze("case") if len(cases) == 1 else data

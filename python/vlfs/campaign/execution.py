@@ -1,0 +1,93 @@
+"""Running a campaign's chunks: on Rust threads here, or as tasks on Dask workers;
+each finished chunk is stored as it arrives, and chunks already in the store are
+taken from it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import engine
+from .plan import CampaignPlan, Chunk
+from .store import ChunkStore
+
+
+def run_chunk(
+    model: engine.Model,
+    schedule: engine.Schedule,
+    waves: engine.SeedWaves,
+    record: tuple[bool, ...],
+    threads: int,
+    progress: Callable[[int], object] | None = None,
+) -> dict[str, Any]:
+    """One chunk's seeds on the engine (also what a Dask worker runs)."""
+    return model.run_seeds(waves, schedule, threads=threads, record=record, progress=progress)
+
+
+@dataclass
+class Results:
+    """What a campaign's chunks gave: each chunk's results by number, and the recorded
+    output histories by (case, seed)."""
+
+    pieces: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    histories: dict[tuple[str, int], np.ndarray] = field(default_factory=dict)
+
+
+def run_chunks(
+    plan: CampaignPlan,
+    store: ChunkStore,
+    *,
+    client: Any = None,
+    progress: Callable[[int], object] | None = None,
+) -> Results:
+    """Every chunk of ``plan``: from ``store`` when it has it (and no history of it is
+    asked for), else run on this machine's threads or on ``client``'s workers and
+    stored. ``progress`` hears of each finished seed."""
+    results = Results()
+    todo: list[tuple[Chunk, engine.SeedWaves, str]] = []
+    for chunk in plan.chunks:
+        waves = plan.seed_waves(chunk)
+        key = plan.chunk_fingerprint(waves, chunk)
+        stored = None if any(chunk.record) else store.read(chunk, key, plan.results)
+        if stored is None:
+            todo.append((chunk, waves, key))
+        else:
+            results.pieces[chunk.number] = stored
+            if progress is not None:
+                progress(len(chunk.seeds))
+
+    def finish(chunk: Chunk, key: str, values: dict[str, Any]) -> None:
+        results.pieces[chunk.number] = {name: values[name] for name in plan.results}
+        for position, history in values["histories"].items():
+            seed = chunk.seeds[int(position)]
+            results.histories[("waves", seed)] = history
+            if plan.schedule.offset is not None:
+                results.histories[("waves+impact", seed)] = plan.with_impacts(history)
+        store.write(chunk, key, results.pieces[chunk.number])
+
+    model, schedule = plan.model.engine, plan.schedule
+    if client is None:
+        for chunk, waves, key in todo:
+            values = run_chunk(model, schedule, waves, chunk.record, plan.threads, progress)
+            finish(chunk, key, values)
+        return results
+
+    from dask.distributed import as_completed
+
+    shared = client.scatter([model, schedule], broadcast=True)
+    futures = {
+        client.submit(run_chunk, shared[0], shared[1], waves, chunk.record, 1, pure=False): (
+            chunk,
+            key,
+        )
+        for chunk, waves, key in todo
+    }
+    for future in as_completed(futures):
+        chunk, key = futures[future]
+        finish(chunk, key, future.result())
+        if progress is not None:
+            progress(len(chunk.seeds))
+    return results

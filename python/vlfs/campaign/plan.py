@@ -1,0 +1,238 @@
+"""A campaign's plan: its arguments checked, the engine model and the schedule every
+seed shares, the chunks of seeds, and the fingerprints that tie a checkpoint to the
+very same work."""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import warnings
+from collections.abc import Iterable
+from dataclasses import dataclass, fields, is_dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import engine
+from ..errors import InputError
+from ..radiation import check_passivity
+from ..scenario import Scenario
+from ..scenario_model import ScenarioModel
+
+#: The statistics of each seed's outputs, and with ``peaks`` the kept peaks and cycle counts.
+STATISTICS = ("max", "min", "mean", "std")
+PEAK_RESULTS = ("peaks", "cycles")
+#: Seeds a chunk holds when ``batch`` is not given.
+DEFAULT_BATCH = 16
+
+
+def seed_sequence(base: int, index: int) -> np.random.SeedSequence:
+    """The seed sequence of campaign seed ``index`` (>= 0) for the scenario seed ``base``."""
+    return np.random.SeedSequence(entropy=base, spawn_key=(index,))
+
+
+def seed_indices(seeds: int | Iterable[int]) -> list[int]:
+    """The seed indices of a count ``N`` (0 .. N-1) or of an iterable of distinct indices."""
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds <= 0:
+            raise InputError(f"seeds must be a positive count, got {seeds}")
+        return list(range(int(seeds)))
+    if isinstance(seeds, bool) or not isinstance(seeds, Iterable):
+        raise InputError(f"seeds must be a count or a list of indices, got {seeds!r}")
+    indices = [int(s) for s in seeds]
+    if not indices or any(s < 0 for s in indices) or len(set(indices)) != len(indices):
+        raise InputError(f"seeds must be a non-empty list of distinct indices >= 0, got {indices}")
+    return indices
+
+
+def fingerprint(*parts: Any, previous: str = "") -> str:
+    """SHA-256 of ``parts`` (arrays by their bytes, dataclasses and dicts field by
+    field, anything else by its repr), chained onto ``previous``."""
+    digest = hashlib.sha256(previous.encode())
+
+    def add(value: Any) -> None:
+        if isinstance(value, np.ndarray):
+            digest.update(f"{value.dtype}{value.shape}".encode())
+            digest.update(np.ascontiguousarray(value).tobytes())
+        elif isinstance(value, dict):
+            for key in sorted(value):
+                digest.update(str(key).encode())
+                add(value[key])
+        elif is_dataclass(value) and not isinstance(value, type):
+            digest.update(type(value).__name__.encode())
+            for field in fields(value):
+                digest.update(field.name.encode())
+                add(getattr(value, field.name))
+        else:
+            digest.update(repr(value).encode())
+
+    for part in parts:
+        add(part)
+    return digest.hexdigest()
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Chunk ``number`` of a campaign: its ``seeds`` and which of them keep their
+    output history (``record``)."""
+
+    number: int
+    seeds: tuple[int, ...]
+    record: tuple[bool, ...]
+
+
+@dataclass(frozen=True)
+class CampaignPlan:
+    """Everything decided before a campaign runs."""
+
+    model: ScenarioModel
+    seeds: tuple[int, ...]
+    duration: float
+    schedule: engine.Schedule
+    cases: tuple[str, ...]
+    chunks: tuple[Chunk, ...]
+    threads: int
+    fingerprint: str
+
+    @property
+    def scenario(self) -> Scenario:
+        return self.model.scenario
+
+    @property
+    def results(self) -> tuple[str, ...]:
+        """The result names each chunk gives."""
+        return STATISTICS + (PEAK_RESULTS if self.schedule.peaks else ())
+
+    @classmethod
+    def make(
+        cls,
+        scenario: Scenario,
+        seeds: int | Iterable[int],
+        *,
+        duration: float | None,
+        batch: int | None,
+        threads: int | None,
+        histories: Iterable[int],
+        peaks: int,
+    ) -> CampaignPlan:
+        """Checks a campaign's arguments (see :func:`vlfs.montecarlo`) and plans it."""
+        from .. import __version__
+
+        scenario.single_heading()
+        indices = seed_indices(seeds)
+        dt = scenario.time.dt
+        duration = float(scenario.time.duration if duration is None else duration)
+        if not (np.isfinite(duration) and duration > dt):
+            raise InputError(f"duration must exceed dt ({dt} s), got {duration}")
+        batch = DEFAULT_BATCH if batch is None else int(batch)
+        if batch < 1:
+            raise InputError(f"batch must be >= 1, got {batch}")
+        threads = (os.cpu_count() or 1) if threads is None else int(threads)
+        if isinstance(peaks, bool) or not isinstance(peaks, (int, np.integer)) or peaks < 0:
+            raise InputError(f"peaks must be an int >= 0, got {peaks!r}")
+        if peaks > round(duration / dt) // 2:
+            raise InputError(
+                f"peaks = {peaks} is more than a record of {duration} s at dt = "
+                f"{dt} s can have (one cycle takes at least two steps)"
+            )
+        keep = {int(h) for h in histories}
+        if keep - set(indices):
+            raise InputError(f"histories {sorted(keep - set(indices))} are not among the seeds run")
+        if not scenario.connectors:
+            raise InputError(f"{scenario.source}: a campaign needs at least one [[connector]]")
+        for k, impact in enumerate(scenario.impacts):
+            if impact.start + impact.duration > duration:
+                raise InputError(
+                    f"{scenario.source}: [[impact]] #{k + 1} ends at "
+                    f"{impact.start + impact.duration} s, after the campaign's "
+                    f"duration of {duration} s"
+                )
+        if scenario.solver.scheme == "rk4":
+            raise InputError(
+                f'{scenario.source}: [solver] scheme = "rk4" (explicit, for cross-checks with '
+                'WEC-Sim) is for vlfs.simulate; campaigns use "newmark" or "generalized-alpha"'
+            )
+        check_passivity(scenario, duration)
+        model = ScenarioModel.of(scenario)
+        n_steps = round(duration / dt) + 1
+        offset_start, offset = impact_response(model, n_steps)
+        schedule = engine.Schedule(
+            n_steps,
+            ramp=scenario.time.ramp,
+            discard=min(int(np.ceil(scenario.time.ramp / dt)), n_steps - 1),
+            offset_start=offset_start,
+            offset=offset,
+            peaks=int(peaks),
+        )
+        chunks = tuple(
+            Chunk(k // batch, tuple(part), tuple(s in keep for s in part))
+            for k in range(0, len(indices), batch)
+            for part in [indices[k : k + batch]]
+        )
+        return cls(
+            model=model,
+            seeds=tuple(indices),
+            duration=duration,
+            schedule=schedule,
+            cases=("waves", "waves+impact") if scenario.impacts else ("waves",),
+            chunks=chunks,
+            threads=threads,
+            fingerprint=fingerprint(
+                model.arrays, model.fit, model.engine.scheme, schedule, previous=__version__
+            ),
+        )
+
+    def seed_waves(self, chunk: Chunk) -> engine.SeedWaves:
+        """The harmonic excitation of a chunk's seeds (warnings about them gathered in one)."""
+        scenario = self.scenario
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            parts = [
+                self.model.harmonics(scenario.waves(seed_sequence(scenario.sea.seed, s)))
+                for s in chunk.seeds
+            ]
+        if caught:  # one line for the campaign rather than one per seed
+            warnings.warn(
+                f"{len(caught)} warnings while building the seeds' excitation, "
+                f"e.g.: {caught[0].message}",
+                stacklevel=3,
+            )
+        return engine.SeedWaves(
+            np.ascontiguousarray(np.stack([p[0] for p in parts])), np.stack([p[1] for p in parts])
+        )
+
+    def chunk_fingerprint(self, waves: engine.SeedWaves, chunk: Chunk) -> str:
+        """The fingerprint of a chunk's work: the campaign's, its seeds and their waves."""
+        return fingerprint(chunk.seeds, waves, previous=self.fingerprint)
+
+    def with_impacts(self, history: np.ndarray) -> np.ndarray:
+        """A seed's recorded waves-only outputs (n_steps, n_outputs) plus the impacts'."""
+        shifted = history.copy()
+        if self.schedule.offset is not None:
+            shifted[self.schedule.offset_start :] += self.schedule.offset
+        return shifted
+
+
+def impact_response(model: ScenarioModel, n_steps: int) -> tuple[int, np.ndarray | None]:
+    """First sample and the connector outputs (m, n_outputs) from there on of the
+    impacts alone, by one run of the engine; ``(0, None)`` without impacts.
+
+    The model is linear, so a seed's loads with the impacts are its loads in the
+    waves plus these, the same for every seed."""
+    scenario = model.scenario
+    if not scenario.impacts:
+        return 0, None
+    dt = scenario.time.dt
+    impacts = scenario.impact_loads()
+    first = max(0, int(np.floor(min(i.start for i in impacts) / dt)))
+    last = min(n_steps, int(np.ceil(max(i.start + i.duration for i in impacts) / dt)) + 1)
+    window = model.impact_force(np.arange(first, last) * dt)
+    active = np.flatnonzero(np.any(window != 0.0, axis=1))
+    if active.size == 0:  # impacts that never push
+        return 0, np.zeros((1, model.engine.n_outputs))
+    start = first + int(active[0])
+    full = np.zeros((n_steps, window.shape[1]))
+    full[start : first + int(active[-1]) + 1] = window[active[0] : active[-1] + 1]
+    still = model.engine.simulate(full, store_states=False)
+    assert still.output is not None
+    return start, np.ascontiguousarray(still.output[start:])

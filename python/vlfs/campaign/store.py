@@ -1,0 +1,80 @@
+"""A campaign's checkpoint store: a folder with one NetCDF file per finished chunk,
+each tied to its work by a fingerprint, so a campaign started again reuses what is
+done and a chunk of other work is never taken for it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ..atomic import write_netcdf
+from ..errors import InputError
+from .plan import STATISTICS, Chunk
+
+#: The format of a chunk file (changed whenever its contents change meaning).
+CHUNK_FORMAT = "vlfs-campaign-chunk-2"
+#: Dimensions of the results in a chunk file.
+DIMENSIONS = {"peaks": ("case", "seed", "output", "rank")}
+CHUNK_DIMENSIONS = ("case", "seed", "output")
+
+
+class ChunkStore:
+    """The checkpoint folder ``folder`` (made if missing), or no store at all (``None``)."""
+
+    def __init__(self, folder: str | Path | None) -> None:
+        self.folder = None if folder is None else Path(folder)
+        if self.folder is not None:
+            self.folder.mkdir(parents=True, exist_ok=True)
+
+    def path(self, chunk: Chunk) -> Path | None:
+        """Where the chunk's file is (or would be)."""
+        if self.folder is None:
+            return None
+        return self.folder / f"seeds-{chunk.seeds[0]:07d}-{chunk.seeds[-1]:07d}.nc"
+
+    def read(self, chunk: Chunk, fingerprint: str, names: tuple[str, ...]) -> dict[str, Any] | None:
+        """The chunk's stored results ``names``, or ``None`` when it has no file; a file
+        that cannot be read, or belongs to other work, is an :class:`InputError`."""
+        path = self.path(chunk)
+        if path is None or not path.exists():
+            return None
+        try:
+            with xr.open_dataset(path, engine="h5netcdf") as opened:
+                data = opened.load()
+        except Exception as err:  # any failure to read is a corrupt chunk
+            raise InputError(
+                f"corrupt checkpoint {path}: cannot be read ({err}); delete it to run its "
+                "seeds again"
+            ) from None
+        if (
+            data.attrs.get("format") != CHUNK_FORMAT
+            or data.attrs.get("fingerprint") != fingerprint
+            or list(data.seed.values) != list(chunk.seeds)
+            or any(name not in data for name in names)
+        ):
+            raise InputError(
+                f"checkpoint {path} belongs to another campaign (scenario, duration, seeds "
+                "or peaks differ); use another store or delete it"
+            )
+        values = {name: data[name].values for name in names}
+        if not all(np.all(np.isfinite(values[name])) for name in STATISTICS):
+            raise InputError(f"corrupt checkpoint {path}: non-finite statistics; delete it")
+        return values
+
+    def write(self, chunk: Chunk, fingerprint: str, values: dict[str, Any]) -> None:
+        """Stores the chunk's results (atomically), when there is a store."""
+        path = self.path(chunk)
+        if path is None:
+            return
+        data = xr.Dataset(
+            {
+                name: (DIMENSIONS.get(name, CHUNK_DIMENSIONS), value)
+                for name, value in values.items()
+            },
+            coords={"seed": list(chunk.seeds)},
+            attrs={"format": CHUNK_FORMAT, "fingerprint": fingerprint},
+        )
+        write_netcdf(data, path)
