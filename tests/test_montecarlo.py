@@ -301,6 +301,7 @@ def test_a_bad_peak_count_is_named(scenario):
         montecarlo(scenario, 1, peaks=-1, progress=False)
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     paper = Scenario.from_toml(HERE.parent / "examples" / "paper.toml").with_heading(0.0)

@@ -208,6 +208,7 @@ def memory_damping(fit, kernel: np.ndarray, dt: float, states: int, points: int)
     return p / np.outer(size, size)
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
     # The per-entry fit within its tolerance of each entry's peak leaves the memory's damping
@@ -229,6 +230,7 @@ def test_the_paper_module_fit_is_made_passive_by_a_small_correction():
     assert lowest.min() > -1e-9, lowest.min()
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_three_hour_oblique_storm_with_state_space_radiation_stays_stationary():
     # Without the passivity correction a slow mode of the unmoored chain (0.08
@@ -280,6 +282,7 @@ def test_a_campaign_with_state_space_radiation_agrees_with_the_convolution():
     assert np.max(np.abs(fitted["max"].values - exact["max"].values) / peak) < 0.02
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*above the database's last frequency:UserWarning")
 def test_a_tolerance_the_fit_cannot_reach_is_reported_naming_the_key():
     scenario = paper(0.0, "state-space")
