@@ -11,18 +11,18 @@ This module implements only formulas whose published form could be found and
 cited; each function's docstring compares its value for that case with the
 table:
 
-============================================  =======  =====================================
-Table 1 row                                   MN       here
-============================================  =======  =====================================
-Worthing formula                              82 +/-41 not implemented (no source found)
-Highway bridge design specifications          90       :func:`aashto_lrfd_si`, 89.8 MN;
-                                                       :func:`aashto_lrfd`, 89.0 MN
-AASHTO                                        92       not reproduced (89.0 and 89.8 MN)
-Norway bridge load specifications             84       not implemented (no source found)
-Norway public roads administration norms      114      not implemented (no source found)
-Nordic public roads administration specs      94       not implemented (no source found)
-Modified Worthing formula                     104      not implemented (no source found)
-============================================  =======  =====================================
+============================================  ========  =====================================
+Table 1 row                                   MN        here
+============================================  ========  =====================================
+Worthing formula                              82 +/-41  not implemented (no source found)
+Highway bridge design specifications          90        :func:`aashto_lrfd_si`, 89.8 MN;
+                                                        :func:`aashto_lrfd`, 89.0 MN
+AASHTO                                        92        not reproduced (89.0 and 89.8 MN)
+Norway bridge load specifications             84        not implemented (no source found)
+Norway public roads administration norms      114       not implemented (no source found)
+Nordic public roads administration specs      94        not implemented (no source found)
+Modified Worthing formula                     104       not implemented (no source found)
+============================================  ========  =====================================
 
 The paper's text names the second row "US highway bridge design specifications",
 so it is compared with the AASHTO LRFD equation, in its kip-foot form
@@ -103,13 +103,25 @@ def aashto_lrfd(speed: float, dwt: float) -> float:
     equivalent static load, linear in V and proportional to sqrt(DWT); the
     displacement does not enter.
 
-    Args:
-        speed: impact speed V (m/s), > 0.
-        dwt: deadweight tonnage DWT (t), > 0.
+    Parameters
+    ----------
+    speed : float
+        Impact speed V (m/s), > 0.
+    dwt : float
+        Deadweight tonnage DWT (t), > 0.
 
-    Returns:
+    Returns
+    -------
+    float
         P_S in N.
 
+    Raises
+    ------
+    InputError
+        If an argument is not a finite number > 0.
+
+    Notes
+    -----
     Table 1 of Gu et al. (2015), V = 4 m/s, DWT = 35,000 t: this gives 89.0 MN.
     The row "Highway bridge design specifications" (90 MN; "US highway bridge
     design specifications" in the paper's text) agrees to 1.1%: its 1 MN
@@ -118,7 +130,7 @@ def aashto_lrfd(speed: float, dwt: float) -> float:
     The row "AASHTO" (92 MN) is 3.3% above this value and is not reproduced at
     V = 4 m/s; the paper does not say which speed, tonnage or edition it used.
 
-    Formula as implemented publicly in sandslamsal/VesselImpact,
+    The formula as implemented publicly in sandslamsal/VesselImpact,
     ``src/utils/vesselCollision.js`` (an implementation of AASHTO LRFD 9th ed.
     Section 3.14, DWT in tonnes and V in ft/s per ``ShipImpact.jsx``).
     """
@@ -140,13 +152,25 @@ def aashto_lrfd_si(speed: float, dwt: float) -> float:
     0.9% above the exact conversion 1.189e5 of 8.15 kip / (ft/s). Linear in V,
     proportional to sqrt(DWT); the displacement does not enter.
 
-    Args:
-        speed: impact speed V (m/s), > 0.
-        dwt: deadweight tonnage DWT (t), > 0.
+    Parameters
+    ----------
+    speed : float
+        Impact speed V (m/s), > 0.
+    dwt : float
+        Deadweight tonnage DWT (t), > 0.
 
-    Returns:
+    Returns
+    -------
+    float
         P_s in N.
 
+    Raises
+    ------
+    InputError
+        If an argument is not a finite number > 0.
+
+    Notes
+    -----
     Table 1 of Gu et al. (2015), V = 4 m/s, DWT = 35,000 t: this gives 89.80 MN.
     The row "Highway bridge design specifications" (90 MN) agrees to 0.22%,
     within the table's rounding to 1 MN (half a unit is 0.56% of 90). The row
@@ -181,14 +205,27 @@ def eurocode_hard_impact(speed: float, mass: float, stiffness: float) -> float:
     Its duration is sqrt(m / k). For an impact on a body that can itself move,
     ``m`` is the reduced mass.
 
-    Args:
-        speed: impact speed v_r (m/s), > 0.
-        mass: colliding mass m (kg, not tonnes), > 0; include added mass if wanted.
-        stiffness: equivalent elastic stiffness k of the impacting object (N/m), > 0.
+    Parameters
+    ----------
+    speed : float
+        Impact speed v_r (m/s), > 0.
+    mass : float
+        Colliding mass m (kg, not tonnes), > 0; include added mass if wanted.
+    stiffness : float
+        Equivalent elastic stiffness k of the impacting object (N/m), > 0.
 
-    Returns:
+    Returns
+    -------
+    float
         F in N.
 
+    Raises
+    ------
+    InputError
+        If an argument is not a finite number > 0.
+
+    Notes
+    -----
     No Table 1 row: Gu et al. (2015) give no stiffness, and the Eurocode's
     ship values were not found, so ``k`` must be supplied (the Annex's vehicle
     value is 300 kN/m). The formula as quoted in Glavin001/vibe-land,
@@ -220,16 +257,27 @@ COLLISION_FORMULAS: dict[str, Callable[[float, float, float], float]] = {
 def collision_force_estimates(speed: float, displacement: float, dwt: float) -> dict[str, float]:
     """Every formula in ``COLLISION_FORMULAS`` for one ship, name -> force (N).
 
-    Args:
-        speed: impact speed (m/s), > 0.
-        displacement: displacement (t), > 0 and >= ``dwt`` (a ship's deadweight
-            is part of its displacement).
-        dwt: deadweight tonnage (t), > 0.
+    Parameters
+    ----------
+    speed : float
+        Impact speed (m/s), > 0.
+    displacement : float
+        Displacement (t), > 0 and >= ``dwt`` (a ship's deadweight is part of its
+        displacement).
+    dwt : float
+        Deadweight tonnage (t), > 0.
 
-    Raises:
-        InputError: naming the argument that is not a finite positive number,
-            or naming ``dwt`` and ``displacement`` when dwt exceeds displacement
-            (often the two swapped).
+    Returns
+    -------
+    dict of str to float
+        Formula name -> force (N), one entry per ``COLLISION_FORMULAS`` entry.
+
+    Raises
+    ------
+    InputError
+        Naming the argument that is not a finite positive number, or naming
+        ``dwt`` and ``displacement`` when dwt exceeds displacement (often the
+        two swapped).
     """
     speed = _positive("speed", speed)
     displacement = _positive("displacement", displacement)
