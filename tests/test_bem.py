@@ -102,6 +102,7 @@ def test_mesh_uses_both_symmetries_and_has_a_lid(bem):
     )
 
 
+@pytest.mark.slow
 def test_hydrostatics(coarse):
     c = coarse["hydrostatic_stiffness"]
     assert c[2, 2] == pytest.approx(RHO * G * A_WP, rel=0.01)
@@ -117,6 +118,7 @@ def test_hydrostatics(coarse):
     assert c[3, 3] == pytest.approx(1.6068e10, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_finite_and_symmetric_radiation(coarse):
     for name in ("added_mass", "damping", "added_mass_inf", "added_mass_zero", "excitation"):
         assert np.all(np.isfinite(coarse[name])), name
@@ -128,6 +130,7 @@ def test_finite_and_symmetric_radiation(coarse):
     )
 
 
+@pytest.mark.slow
 def test_symmetrized_is_exactly_symmetric(bem, coarse):
     db, asymmetry = bem.symmetrized(coarse)
     assert 0 < asymmetry["added_mass"] < 0.03 and 0 < asymmetry["damping"] < 0.03
@@ -137,6 +140,7 @@ def test_symmetrized_is_exactly_symmetric(bem, coarse):
         assert np.array_equal(values, np.swapaxes(values, -1, -2)), name
 
 
+@pytest.mark.slow
 def test_heading_symmetry_matches_a_direct_solve(bem, coarse):
     """X(-beta) filled by the xz-plane symmetry equals X solved at -beta."""
     sign = np.array([1, -1, 1, -1, 1, -1])
@@ -156,6 +160,7 @@ def test_heading_symmetry_matches_a_direct_solve(bem, coarse):
     assert np.all(np.abs(direct["excitation"] - filled["excitation"]) <= 1e-3 * scale)
 
 
+@pytest.mark.slow
 def test_phase_convention_exp_plus_i_omega_t(coarse):
     """Long waves: heave force ~ rho g A_wp in phase with the crest at the origin;
     pitch moment (heading 0) leads by 90 deg: X5 ~ +i k rho g I_L (exp(+i w t))."""
@@ -170,6 +175,7 @@ def test_phase_convention_exp_plus_i_omega_t(coarse):
     assert 0.3 < abs(pitch) / (k * RHO * G * I_WP_L) < 1.2
 
 
+@pytest.mark.slow
 def test_haskind_relation(coarse):
     """Deep water: B_ii = k w / (4 pi rho g^2) * integral over headings of |X_i|^2
     (damping from the excitation), at 0.5 rad/s on the coarse mesh."""
@@ -194,6 +200,7 @@ def test_cache_resumes_without_solving(bem, tmp_path):
     assert np.array_equal(HydroDB.from_netcdf(path)["added_mass"], first["added_mass"])
 
 
+@pytest.mark.slow
 def test_two_module_array_smoke(bem):
     """The coupled-array machinery (Multibody, interaction) on a very coarse mesh."""
     body = bem.paper_array_body(16.0, n_modules=2)
