@@ -32,7 +32,30 @@ def folder() -> Path | None:
 def cached(
     name: str, make: Callable[[], T], save: Callable[[T, Path], None], load: Callable[[Path], T]
 ) -> T:
-    """The entry ``name`` (a file name) from the cache, else ``make()``, saved there."""
+    """The entry ``name`` from the cache, else ``make()``, saved there.
+
+    Parameters
+    ----------
+    name : str
+        The entry's file name in the cache folder (a digest of its inputs).
+    make : callable
+        Makes the value when the cache has no readable entry.
+    save : callable
+        ``save(value, path)`` writes a value to a file.
+    load : callable
+        ``load(path)`` reads it back.
+
+    Returns
+    -------
+    object
+        The value, loaded or made.
+
+    Warns
+    -----
+    UserWarning
+        When an entry cannot be read (it is made again) or written (the value
+        is returned all the same).
+    """
     root = folder()
     if root is None:
         return make()

@@ -37,7 +37,25 @@ def heaving_chain(n_modules: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def run_demo(output: Path, n_modules: int = 5, dt: float = 0.05, duration: float = 100.0) -> Path:
-    """Runs the chain with both schemes; writes ``demo.nc`` and ``demo.png`` into ``output``."""
+    """Runs the chain with Newmark and generalized-alpha and writes the results.
+
+    Parameters
+    ----------
+    output : pathlib.Path
+        Folder for ``demo.nc`` (the connector forces of both schemes) and
+        ``demo.png`` (created if needed).
+    n_modules : int
+        Modules in the chain (>= 2).
+    dt : float
+        Time step (s).
+    duration : float
+        Record length (s).
+
+    Returns
+    -------
+    pathlib.Path
+        The NetCDF file written.
+    """
     mass, stiffness, connector = heaving_chain(n_modules)
     time = np.arange(round(duration / dt) + 1) * dt
     force = np.zeros((time.size, n_modules))

@@ -17,7 +17,18 @@ LAWS = {"gumbel": stats.gumbel_r, "gev": stats.genextreme}
 
 @dataclass(frozen=True)
 class ExtremeFit:
-    """A fitted law of the maximum of one record (one storm), in the data's units."""
+    """A fitted law of the maximum of one record (one storm), in the data's units.
+
+    Attributes
+    ----------
+    law : {"gumbel", "gev"}
+        The law fitted.
+    parameters : tuple of float
+        Its parameters as :mod:`scipy.stats` orders them (shape first for GEV,
+        then location and scale).
+    sample_size : int
+        The number of maxima it was fitted to.
+    """
 
     law: str
     parameters: tuple[float, ...]
@@ -25,6 +36,7 @@ class ExtremeFit:
 
     @property
     def distribution(self) -> stats.rv_continuous:
+        """The fitted law as a frozen :mod:`scipy.stats` distribution."""
         return LAWS[self.law](*self.parameters)
 
     def most_probable_maximum(self) -> float:
@@ -44,7 +56,25 @@ class ExtremeFit:
 
 
 def fit_maxima(maxima: np.ndarray, law: str = "gumbel") -> ExtremeFit:
-    """Maximum-likelihood fit of a Gumbel ("gumbel") or GEV ("gev") law to per-seed maxima."""
+    """Maximum-likelihood fit of a Gumbel or GEV law to per-seed maxima.
+
+    Parameters
+    ----------
+    maxima : array_like
+        One maximum per record (seed), at least 5, all finite.
+    law : {"gumbel", "gev"}
+        The law to fit.
+
+    Returns
+    -------
+    ExtremeFit
+        The fitted law.
+
+    Raises
+    ------
+    InputError
+        An unknown ``law``, or fewer than 5 finite maxima.
+    """
     maxima = np.asarray(maxima, dtype=float).ravel()
     if law not in LAWS:
         raise InputError(f"law must be one of {sorted(LAWS)}, got {law!r}")
@@ -61,8 +91,29 @@ def return_level_interval(
     resamples: int = 500,
     seed: int = 0,
 ) -> tuple[float, float, float]:
-    """Return level for ``records`` records and its ``confidence`` interval from a
-    parametric bootstrap (refits on ``resamples`` samples drawn from the fit, seeded)."""
+    """Return level and its confidence interval from a parametric bootstrap.
+
+    Parameters
+    ----------
+    maxima : array_like
+        One maximum per record (seed).
+    records : float
+        Return period, in records: the level exceeded once in ``records``
+        records on average.
+    law : {"gumbel", "gev"}
+        The law to fit.
+    confidence : float
+        Probability covered by the interval.
+    resamples : int
+        Bootstrap samples, each drawn from the fit and refitted.
+    seed : int
+        Seed of the bootstrap's random draws.
+
+    Returns
+    -------
+    level, low, high : float
+        The return level of the fit and the interval's bounds.
+    """
     fit = fit_maxima(maxima, law)
     rng = np.random.default_rng(seed)
     draws = fit.distribution.rvs(size=(resamples, fit.sample_size), random_state=rng)
@@ -73,8 +124,27 @@ def return_level_interval(
 
 
 def plot_fit(maxima: np.ndarray, fit: ExtremeFit, path: str | Path, label: str = "maximum") -> Path:
-    """Gumbel probability paper (reduced variate against sorted maxima, Gringorten
-    positions) beside a histogram with the fitted density."""
+    """Gumbel probability paper beside a histogram with the fitted density.
+
+    The probability paper plots the reduced variate against the sorted maxima
+    (Gringorten plotting positions), with the fit's line.
+
+    Parameters
+    ----------
+    maxima : array_like
+        One maximum per record (seed).
+    fit : ExtremeFit
+        The law fitted to them.
+    path : path
+        The PNG to write.
+    label : str
+        The maxima's axis label.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

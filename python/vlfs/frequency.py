@@ -25,15 +25,33 @@ def _interpolate(omega_table: np.ndarray, values: np.ndarray, omega: np.ndarray)
 
 
 def rao(scenario: Scenario, omega: np.ndarray, *, radiation: str = "database") -> xr.Dataset:
-    """Complex ``motion`` (omega, module, dof) per metre of wave amplitude (m/m, rad/m)
-    and ``connector_force`` (omega, connector, direction) (N/m) for a single-heading
-    scenario; frequencies outside the database's range are an error.
+    """Motion and connector-force RAOs of a single-heading scenario.
 
-    ``radiation="database"`` takes ``A(w)``, ``B(w)`` from the database: the
-    yardstick of the whole time-domain pipeline. ``radiation="kernel"`` takes
-    them from the time domain's own sampled kernel (``A_inf`` plus Ogilvie's
-    transform of ``K`` over the scenario's memory at its ``dt``): the
-    yardstick of the time stepper alone.
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario with one heading (see
+        :meth:`vlfs.scenario.Scenario.with_heading`).
+    omega : array_like
+        Frequencies (rad/s), within the database's range.
+    radiation : {"database", "kernel"}
+        Where ``A(w)`` and ``B(w)`` come from. ``"database"``: the database,
+        interpolated: the yardstick of the whole time-domain pipeline.
+        ``"kernel"``: the time domain's own sampled kernel (``A_inf`` plus
+        Ogilvie's transform of ``K`` over the scenario's memory at its ``dt``):
+        the yardstick of the time stepper alone.
+
+    Returns
+    -------
+    xarray.Dataset
+        Complex ``motion`` (omega, module, dof) per metre of wave amplitude (m/m,
+        rad/m) and ``connector_force`` (omega, connector, direction) (N/m).
+
+    Raises
+    ------
+    InputError
+        If the scenario has more than one heading, a frequency lies outside the
+        database's range, or ``radiation`` is unknown.
     """
     from .errors import InputError
     from .hydro.retardation import damping_and_added_mass_from_kernel

@@ -11,8 +11,25 @@ import xarray as xr
 def plot_connector_loads(
     data: xr.Dataset, folder: Path, connectors: list[str] | None = None
 ) -> list[Path]:
-    """One PNG per heading in ``folder``: rows = connectors (default the first two,
-    the paper's C1 and C2), columns = x, y, z; returns the files written."""
+    """Connector-load figures, one PNG per heading.
+
+    Each figure has a row per connector and a column per direction (x, y, z),
+    waves only and waves plus impact overlaid.
+
+    Parameters
+    ----------
+    data : xarray.Dataset
+        Results of :func:`vlfs.study.run_study` (or a file ``vlfs run`` wrote).
+    folder : path
+        Where to write the figures (created if needed).
+    connectors : list of str, optional
+        The connectors to plot; default the first two (the paper's C1 and C2).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

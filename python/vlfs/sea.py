@@ -21,8 +21,22 @@ from .errors import InputError
 
 
 def pierson_moskowitz(omega: np.ndarray, hs: float, tp: float) -> np.ndarray:
-    """Pierson-Moskowitz spectrum (m^2 s/rad) for significant height ``hs`` (m) and
-    peak period ``tp`` (s), DNV-RP-C205 (2021) eq. 3.5.5."""
+    """Pierson-Moskowitz spectrum, DNV-RP-C205 (2021) eq. 3.5.5.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies (rad/s).
+    hs : float
+        Significant wave height (m).
+    tp : float
+        Peak period (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        Spectral density (m^2 s/rad) at ``omega``, 0 where ``omega <= 0``.
+    """
     omega = np.asarray(omega, dtype=float)
     wp = 2 * np.pi / tp
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
@@ -31,9 +45,27 @@ def pierson_moskowitz(omega: np.ndarray, hs: float, tp: float) -> np.ndarray:
 
 
 def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float = 3.3) -> np.ndarray:
-    """JONSWAP spectrum (m^2 s/rad), DNV-RP-C205 (2021) eq. 3.5.7: Pierson-Moskowitz
-    times ``gamma`` to the peak-enhancement power, normalised by ``1 - 0.287 ln gamma``;
-    sigma = 0.07 below the peak, 0.09 above."""
+    """JONSWAP spectrum, DNV-RP-C205 (2021) eq. 3.5.7.
+
+    Pierson-Moskowitz times ``gamma`` to the peak-enhancement power, normalised
+    by ``1 - 0.287 ln gamma``; sigma = 0.07 below the peak, 0.09 above.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies (rad/s).
+    hs : float
+        Significant wave height (m).
+    tp : float
+        Peak period (s).
+    gamma : float
+        Peak-enhancement factor.
+
+    Returns
+    -------
+    numpy.ndarray
+        Spectral density (m^2 s/rad) at ``omega``.
+    """
     omega = np.asarray(omega, dtype=float)
     wp = 2 * np.pi / tp
     sigma = np.where(omega <= wp, 0.07, 0.09)
@@ -42,7 +74,17 @@ def jonswap(omega: np.ndarray, hs: float, tp: float, gamma: float = 3.3) -> np.n
 
 
 def wavenumber(omega: np.ndarray, g: float, depth: float) -> np.ndarray:
-    """Solution ``k`` (rad/m) of ``omega^2 = g k tanh(k h)`` (deep water when ``depth`` is inf)."""
+    """Wavenumber ``k`` (rad/m): the solution of ``omega^2 = g k tanh(k h)``.
+
+    Parameters
+    ----------
+    omega : array_like
+        Frequencies (rad/s).
+    g : float
+        Gravity (m/s^2).
+    depth : float
+        Water depth ``h`` (m); ``numpy.inf`` for deep water.
+    """
     omega = np.asarray(omega, dtype=float)
     k = omega**2 / g
     if np.isinf(depth):
@@ -126,17 +168,48 @@ def irregular_sea(
     frequencies: str = "random",
     spreading: float | None = None,
 ) -> WaveComponents:
-    """A Longuet-Higgins realisation of a JONSWAP (``"jonswap"``) or Pierson-Moskowitz
-    (``"pm"``) sea.
+    """A Longuet-Higgins realisation of a JONSWAP or Pierson-Moskowitz sea.
 
-    ``frequencies``: ``"random"`` (one frequency uniformly inside each of
-    ``components`` equal bins; amplitude from the spectrum there and the bin
-    width), ``"centres"`` (bin centres: the record repeats after 2 pi / dw) or
-    ``"equal-energy"`` (bins of equal spectral energy, each component at the
-    bin's energy median, all with amplitude ``sqrt(2 m0 / N)``).
-    ``seed``: an integer or a :class:`numpy.random.SeedSequence` for numpy's PCG64.
-    ``spreading``: the ``s`` of a cos-2s short-crested sea (each component gets its
-    own direction drawn from the law), or ``None`` for long-crested waves.
+    Parameters
+    ----------
+    spectrum : {"jonswap", "pm"}
+        The spectrum: JONSWAP or Pierson-Moskowitz.
+    hs : float
+        Significant wave height (m).
+    tp : float
+        Peak period (s).
+    heading : float
+        Direction the waves travel to (deg, counter-clockwise from +x); the mean
+        direction with ``spreading``.
+    omega_min, omega_max : float
+        Frequency range of the components (rad/s).
+    components : int
+        Number of components.
+    seed : int or numpy.random.SeedSequence
+        Seed of numpy's PCG64, which fixes the realisation bit for bit.
+    gamma : float
+        JONSWAP peak-enhancement factor.
+    frequencies : {"random", "centres", "equal-energy"}
+        ``"random"``: one frequency uniformly inside each of ``components`` equal
+        bins, its amplitude from the spectrum there and the bin width;
+        ``"centres"``: the bin centres (the record repeats after 2 pi / dw);
+        ``"equal-energy"``: bins of equal spectral energy, each component at the
+        bin's energy median, all with amplitude ``sqrt(2 m0 / N)``.
+    spreading : float, optional
+        The ``s`` of a cos-2s short-crested sea (each component gets its own
+        direction drawn from the law); ``None`` for long-crested waves.
+
+    Returns
+    -------
+    WaveComponents
+        The components' frequencies, amplitudes, phases and headings.
+
+    Raises
+    ------
+    InputError
+        An unknown ``spectrum`` or ``frequencies``, a non-positive ``hs``, ``tp``,
+        ``omega_min`` or ``gamma``, ``omega_max <= omega_min``, or a
+        ``components`` that is not a positive integer.
     """
     if spectrum not in ("jonswap", "pm"):
         raise InputError(f'spectrum must be "jonswap" or "pm", got {spectrum!r}')
