@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import nnls
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import InputError
 
@@ -57,9 +58,20 @@ MARGIN = 1e-7
 
 @dataclass(frozen=True)
 class Slot:
-    """One fitted entry: its poles (one per real pole or conjugate pair, the pair's
-    with positive imaginary part) and coefficients (see ``statespace._Entry``), and
-    the ``(output, input)`` DOF positions it fills (two for a symmetric pair)."""
+    """One fitted kernel entry and the places it fills.
+
+    Attributes
+    ----------
+    poles : numpy.ndarray
+        Complex, one per real pole or conjugate pair (the pair's with positive
+        imaginary part), per step ``dt``.
+    coefficients : numpy.ndarray
+        Real coefficients of the basis of :func:`basis` (N s/m, N s, N m s: the
+        units of the damping of the DOF pair).
+    positions : tuple of tuple of int
+        The ``(output DOF, input DOF)`` positions the entry fills (two for a
+        symmetric off-diagonal pair).
+    """
 
     poles: np.ndarray
     coefficients: np.ndarray
@@ -67,8 +79,21 @@ class Slot:
 
 
 def basis(poles: np.ndarray, lags: int) -> np.ndarray:
-    """Columns ``Re p^k`` (and ``Im p^k`` for pairs), ``k = 0 .. lags - 1``: the
-    Markov sequences (lags 1 .. lags) of an entry's coefficients."""
+    """The Markov sequences of an entry's coefficients.
+
+    Parameters
+    ----------
+    poles : numpy.ndarray
+        Complex, one per real pole or conjugate pair (see :class:`Slot`).
+    lags : int
+        Length of the sequences (lags 1 .. ``lags``).
+
+    Returns
+    -------
+    numpy.ndarray
+        (lags, n_coefficients): columns ``Re p^k`` (and ``Im p^k`` for a pair),
+        ``k = 0 .. lags - 1``, in pole order.
+    """
     k = np.arange(lags)
     columns = []
     for p in poles:
@@ -80,8 +105,21 @@ def basis(poles: np.ndarray, lags: int) -> np.ndarray:
 
 
 def responses(poles: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``(len(z), n_coefficients)``: the frequency response ``sum_k y_k z^-k`` of
-    each basis sequence (``Re p^(k-1)``, and ``Im p^(k-1)`` for a pair)."""
+    """Frequency responses of the basis sequences of :func:`basis`.
+
+    Parameters
+    ----------
+    poles : numpy.ndarray
+        Complex, one per real pole or conjugate pair.
+    z : numpy.ndarray
+        Complex points, usually ``exp(i w dt)`` on the unit circle.
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(z), n_coefficients), complex: ``sum_k y_k z^-k`` of each basis
+        sequence ``y_k = Re p^(k-1)`` (and ``Im p^(k-1)`` for a pair).
+    """
     low = 1.0 / (z[:, None] - poles[None, :])
     high = 1.0 / (z[:, None] - np.conj(poles)[None, :])
     pair = poles.imag != 0
@@ -93,7 +131,24 @@ def responses(poles: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def damping(slots: list[Slot], half_k0: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``P`` at the points ``z`` of the unit circle, (len(z), n, n), symmetric part."""
+    """The memory's damping ``P`` at points of the unit circle.
+
+    Parameters
+    ----------
+    slots : list of Slot
+        The fitted entries.
+    half_k0 : numpy.ndarray
+        (n, n): ``dt/2 K_0``, the convolution's weight on the current velocity
+        (N s/m, N s, N m s).
+    z : numpy.ndarray
+        Complex points ``exp(i w dt)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        (len(z), n, n): the symmetric part of ``P`` at each point, in the units
+        of ``half_k0``.
+    """
     out = np.broadcast_to(half_k0, (z.size, *half_k0.shape)).copy()
     for slot in slots:
         real = np.concatenate(
@@ -108,7 +163,25 @@ def damping(slots: list[Slot], half_k0: np.ndarray, z: np.ndarray) -> np.ndarray
 
 
 def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """The shortest ``x`` with ``g x >= h`` (Lawson and Hanson's LDP by NNLS)."""
+    """The shortest ``x`` with ``g x >= h`` (Lawson and Hanson's LDP by NNLS).
+
+    Parameters
+    ----------
+    g : numpy.ndarray
+        (m, n): the constraints' rows.
+    h : numpy.ndarray
+        (m,): their bounds.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,): the least-norm solution.
+
+    Raises
+    ------
+    PassivityError
+        When the constraints cannot all be met.
+    """
     n = g.shape[1]
     norm = np.linalg.norm(g, axis=1)
     g, h = g / norm[:, None], h / norm  # the same constraints, rows of unit norm
@@ -124,12 +197,27 @@ def _least_distance(g: np.ndarray, h: np.ndarray) -> np.ndarray:
 
 
 def _least_distance_of(g: np.ndarray, h: np.ndarray, working: np.ndarray) -> np.ndarray:
-    """:func:`_least_distance` of every constraint ``g x >= h``, solved on the
-    ``working`` ones, then with those the solution breaks added, then (if it
-    still breaks some) on all: the solution over all of them either way, the
-    problem being convex. ``working`` becomes the constraints the solution
-    holds with little room to spare, the next round's start: a round then
-    costs about its active set, not every constraint so far."""
+    """:func:`_least_distance` of every constraint, solved on a working set.
+
+    Solved on the ``working`` constraints, then with those the solution breaks
+    added, then (if it still breaks some) on all: the solution over all of them
+    either way, the problem being convex. A round then costs about its active
+    set, not every constraint so far.
+
+    Parameters
+    ----------
+    g, h : numpy.ndarray
+        The constraints ``g x >= h``, (m, n) and (m,).
+    working : numpy.ndarray
+        (m,) bool, updated in place: on entry the constraints to start from, on
+        return those the solution holds with little room to spare (the next
+        round's start).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,): the least-norm solution of all the constraints.
+    """
     norm = np.linalg.norm(g, axis=1)
     scale = float(np.max(np.abs(h) / norm))
     for attempt in range(3):
@@ -146,7 +234,18 @@ def _least_distance_of(g: np.ndarray, h: np.ndarray, working: np.ndarray) -> np.
 
 
 def _neighbours(values: np.ndarray) -> np.ndarray:
-    """The smaller of each value's two neighbours (one at the ends)."""
+    """The smaller of each value's two neighbours (the one neighbour at the ends).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        (m,), m >= 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,).
+    """
     out = np.minimum(np.roll(values, 1), np.roll(values, -1))
     out[0], out[-1] = values[1], values[-2]
     return out
@@ -155,11 +254,27 @@ def _neighbours(values: np.ndarray) -> np.ndarray:
 def _dips(
     z: np.ndarray, lowest: np.ndarray, lowest_at: Callable[[np.ndarray], np.ndarray]
 ) -> np.ndarray:
-    """The points (off the grid ``z``) where ``lowest_at``, the lowest eigenvalue,
-    is least between the neighbours of each of its local minima on the grid
-    (``lowest``) below ``DIP``, found to 1/64 of the grid step by sampling each
-    bracket and then the best sample's neighbourhood: a dip narrower than the
-    grid is not missed."""
+    """Where the lowest eigenvalue of ``P`` dips between the grid's points.
+
+    Each local minimum on the grid below ``DIP`` is bracketed by its grid
+    neighbours and searched to 1/64 of the grid step, by sampling the bracket and
+    then the best sample's neighbourhood: a dip narrower than the grid is not
+    missed.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        The grid, ``exp(i theta)`` with ``theta`` evenly spaced from 0 to pi.
+    lowest : numpy.ndarray
+        The lowest (scaled) eigenvalue of ``P`` on the grid.
+    lowest_at : callable
+        ``lowest_at(points)``: the same at other points.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, one point per dip (none if there is none).
+    """
     theta = np.angle(z)
     dips = np.flatnonzero((lowest < DIP) & (lowest <= _neighbours(lowest)))
     if dips.size == 0:
@@ -183,11 +298,32 @@ def _rounds(
     z: np.ndarray,
     size: np.ndarray,
 ) -> None:
-    """The rounds of constraints. ``on_grid()`` and ``at(points)`` give ``P`` of the
-    current memory on the grid ``z`` and at other points, ``original_at(points)``
-    the uncorrected memory's, ``row(u, point)`` the coefficients of ``u^T P u`` in
-    the correction's parameters ``d`` (it is linear in them), and ``update(d)``
-    makes the memory the original corrected by ``d``. ``size``: each DOF's scale."""
+    """Adds constraints round by round until ``P`` is passive on the grid and at its dips.
+
+    Parameters
+    ----------
+    on_grid : callable
+        ``on_grid()``: ``P`` of the current memory on the grid ``z``.
+    at : callable
+        ``at(points)``: the same at other points.
+    original_at : callable
+        ``original_at(points)``: ``P`` of the uncorrected memory.
+    row : callable
+        ``row(u, point)``: the coefficients of ``u^T P u`` at ``point`` in the
+        correction's parameters ``d`` (it is linear in them).
+    update : callable
+        ``update(d)``: makes the memory the original corrected by ``d``.
+    z : numpy.ndarray
+        The grid on the unit circle.
+    size : numpy.ndarray
+        (n,): each DOF's scale (see :func:`_scales`).
+
+    Raises
+    ------
+    PassivityError
+        When ``MAX_ROUNDS`` rounds leave ``P`` not passive, or a round's
+        constraints cannot be met.
+    """
     scaled = 1.0 / np.outer(size, size)
     rows: list[np.ndarray] = []
     bounds: list[float] = []
@@ -218,27 +354,40 @@ def _rounds(
 
 
 def _scales(p: np.ndarray) -> np.ndarray:
-    """Each DOF's scale: the square root of its largest damping ``P_ii`` (1 if none)."""
+    """Each DOF's scale: the square root of its largest damping ``P_ii``.
+
+    Parameters
+    ----------
+    p : numpy.ndarray
+        (n_points, n, n): ``P`` on a grid.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,): ``sqrt(max P_ii)``, 1 where that is not positive.
+    """
     size = np.sqrt(np.maximum(np.einsum("tii->ti", p).max(axis=0), 0.0))
     return np.where(size > 0, size, 1.0)
 
 
 def _groups(coupled: np.ndarray) -> list[list[int]]:
-    """DOF groups that ``coupled`` (n x n, bool) does not link, in DOF order."""
-    n = coupled.shape[0]
-    parent = list(range(n))
+    """DOF groups that no coupling links to one another.
 
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
+    Parameters
+    ----------
+    coupled : numpy.ndarray
+        (n, n) bool: whether DOFs ``i`` and ``j`` are coupled (either way round).
 
-    for i, j in zip(*np.nonzero(coupled), strict=True):
-        parent[root(int(i))] = root(int(j))
+    Returns
+    -------
+    list of list of int
+        The connected components of the coupling graph, each one's DOFs in
+        increasing order, the components in the order of their first DOF.
+    """
+    _, labels = connected_components(coupled, directed=False)
     groups: dict[int, list[int]] = {}
-    for i in range(n):
-        groups.setdefault(root(i), []).append(i)
+    for dof, label in enumerate(labels.tolist()):
+        groups.setdefault(label, []).append(dof)
     return list(groups.values())
 
 
@@ -248,7 +397,24 @@ def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndar
     DOFs of different units (N s/m, N m s) are scaled alike first: ``P`` by
     ``s_i s_j``, ``s_i^2`` the largest of ``P_ii``, so that eigenvectors, the
     margin and each entry's change (relative to ``s_i s_j``) mean the same in
-    every DOF; passivity itself does not depend on the scaling."""
+    every DOF; passivity itself does not depend on the scaling.
+
+    Parameters
+    ----------
+    slots : list of Slot
+        The group's entries, positions in local DOF numbers.
+    half_k0 : numpy.ndarray
+        (m, m): the group's block of ``dt/2 K_0``.
+    lags : int
+        Length of the Markov sequences.
+    z : numpy.ndarray
+        The grid on the unit circle (refined here when a pole is closer to it).
+
+    Returns
+    -------
+    list of Slot
+        ``slots`` with corrected coefficients.
+    """
     # a grid four points across the narrowest resonance (width 1 - |p| in theta),
     # up to MAX_GRID points
     closest = max(float(np.max(np.abs(slot.poles))) for slot in slots)
@@ -292,9 +458,31 @@ def _enforce_group(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndar
 
 
 def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) -> list[Slot]:
-    """``slots`` with residues corrected so that ``P`` (``half_k0`` = dt/2 K_0, n x n),
-    scaled by each DOF's largest damping, has no eigenvalue below ``MARGIN`` at the
-    points ``z`` of the unit circle; ``lags`` is the Markov sequences' length."""
+    """Corrects the residues of a fit so that its memory is passive.
+
+    Parameters
+    ----------
+    slots : list of Slot
+        The fitted entries.
+    half_k0 : numpy.ndarray
+        (n, n): ``dt/2 K_0`` (N s/m, N s, N m s).
+    lags : int
+        Length of the Markov sequences.
+    z : numpy.ndarray
+        Points of the unit circle (see :func:`unit_circle`).
+
+    Returns
+    -------
+    list of Slot
+        ``slots`` with their coefficients corrected (poles and positions kept) so
+        that ``P``, scaled by each DOF's largest damping, has no eigenvalue below
+        ``MARGIN`` at the points ``z`` nor at the dips between them.
+
+    Raises
+    ------
+    PassivityError
+        When no correction of the residues makes the memory passive.
+    """
     done: dict[bytes, list[Slot]] = {}
     out = list(slots)
     coupled = half_k0 != 0.0
@@ -322,7 +510,18 @@ def enforce(slots: list[Slot], half_k0: np.ndarray, lags: int, z: np.ndarray) ->
 
 
 def unit_circle(lags: int) -> np.ndarray:
-    """``z = exp(i w dt)`` from w = 0 to pi / dt, fine enough for features of a
-    ``lags``-long sequence (the frequencies of an FFT of 16 x its length)."""
+    """The grid ``z = exp(i w dt)`` the fit is checked on, from w = 0 to pi / dt.
+
+    Parameters
+    ----------
+    lags : int
+        Length of the Markov sequences.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex: the frequencies of an FFT of 16 times ``lags`` (at least 4096),
+        fine enough for the features of a sequence that long.
+    """
     n_fft = 1 << int(np.ceil(np.log2(max(16 * lags, 4096))))
     return np.exp(2j * np.pi * np.arange(n_fft // 2 + 1) / n_fft)
