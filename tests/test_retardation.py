@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import vlfs
+from vlfs.hydro.database import FORMAT_MARKER
 from vlfs.hydro.retardation import (
     damping_and_added_mass_from_kernel,
     find_spikes,
@@ -127,6 +128,43 @@ def test_nan_inside_the_frequency_range_is_an_error(tmp_path):
 def test_database_round_trips_through_netcdf_exactly(tmp_path):
     db = read_capytaine_sphere()
     again = vlfs.read_hydro(db.to_netcdf(tmp_path / "sphere.nc"))
+    assert again.dataset.identical(db.dataset)
+
+
+def test_a_database_of_the_first_vlfs_format_is_read_with_capytaines_dimension_names(tmp_path):
+    """tests/data/vlfs-hydro-1/ was written by vlfs before its DOF dimensions took
+    Capytaine's names (``i``, ``j``, format ``vlfs-hydro-1``): it is read with them
+    renamed and its values unchanged, and written again in the current format."""
+    import xarray as xr
+
+    path = DATA / "vlfs-hydro-1" / "paper_module_subset.nc"
+    with xr.open_dataset(path, engine="h5netcdf") as raw:
+        assert raw.attrs["format"] == "vlfs-hydro-1"
+        assert raw["added_mass"].dims == ("omega", "i", "j")
+        assert raw["excitation"].dims == ("omega", "heading", "i", "complex")
+        stored = {name: raw[name].values for name in raw.data_vars}
+    db = vlfs.read_hydro(path)
+    assert db.dataset["added_mass"].dims == ("omega", "influenced_dof", "radiating_dof")
+    assert db.dataset["mass_matrix"].dims == ("influenced_dof", "radiating_dof")
+    assert db.dataset["excitation"].dims == ("omega", "heading", "influenced_dof")
+    assert db.dataset.attrs["format"] == FORMAT_MARKER
+    assert db.n_dof == 6 and db.headings.tolist() == [0.0, 90.0]
+    for name in (
+        "added_mass",
+        "damping",
+        "added_mass_inf",
+        "added_mass_zero",
+        "hydrostatic_stiffness",
+        "mass_matrix",
+        "reference_point",
+    ):
+        np.testing.assert_array_equal(db[name], stored[name], err_msg=name)
+    excitation = stored["excitation"]
+    np.testing.assert_array_equal(db["excitation"], excitation[..., 0] + 1j * excitation[..., 1])
+    # the same numbers as that part of the shipped database
+    shipped = vlfs.paper_module_hydro().dataset.isel(omega=[0, 1, 2], heading=[0, 6])
+    assert db.dataset.identical(shipped)
+    again = vlfs.read_hydro(db.to_netcdf(tmp_path / "again.nc"))
     assert again.dataset.identical(db.dataset)
 
 

@@ -4,7 +4,8 @@ Capytaine writes complex values split along a ``complex`` dimension (re, im),
 frequencies in rad/s, wave directions in rad, and uses the time dependence
 ``exp(-i w t)``; its excitation is conjugated into vlfs's ``exp(+i w t)``.
 Its ``added_mass[omega, radiating_dof, influenced_dof]`` becomes vlfs's
-``added_mass[omega, i = influenced, j = radiating]``. Capytaine's hydrostatic
+``added_mass[omega, influenced_dof, radiating_dof]`` (the same dimension names,
+row the influenced DOF). Capytaine's hydrostatic
 stiffness includes the weight terms when the body was given a centre of mass,
 hence ``gravity_in_stiffness=True`` by default.
 """
@@ -24,14 +25,46 @@ from .retardation import added_mass_inf_from_ogilvie
 
 
 def _complex(data: xr.DataArray) -> xr.DataArray:
+    """Joins the real and imaginary parts of an array split along ``complex``.
+
+    Parameters
+    ----------
+    data : xarray.DataArray
+        With or without a ``complex`` dimension (re, im).
+
+    Returns
+    -------
+    xarray.DataArray
+        Complex, without the ``complex`` dimension (``data`` itself if it had none).
+    """
     if "complex" in data.dims:
         return data.sel(complex="re") + 1j * data.sel(complex="im")
     return data
 
 
 def _dof_order(names: Sequence[str], path: Path) -> tuple[list[str], list[int]]:
-    """Body names and, for each vlfs DOF (body-major, modes in DOF_NAMES order),
-    its position in Capytaine's DOF list."""
+    """Capytaine's DOFs in vlfs's order.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Capytaine's DOF names, ``"<body>__<Mode>"`` (or ``"<Mode>"`` for one body).
+    path : pathlib.Path
+        The file (shown in messages).
+
+    Returns
+    -------
+    bodies : list of str
+        The bodies' names in the order of their first DOF.
+    order : list of int
+        For each vlfs DOF (body-major, modes in ``DOF_NAMES`` order), its position
+        in ``names``.
+
+    Raises
+    ------
+    InputError
+        When a DOF is not a rigid-body mode or a body lacks one of the six.
+    """
     bodies: list[str] = []
     position: dict[tuple[str, str], int] = {}
     for k, name in enumerate(names):
@@ -62,12 +95,32 @@ def read_capytaine(
     """Reads a Capytaine NetCDF file into a :class:`HydroDB`.
 
     Frequencies whose coefficients are NaN at the low end of the range (Capytaine
-    leaves them so when a low-frequency solve fails) are dropped with a warning;
-    NaN anywhere else is an error. Rows at ``omega = inf`` and ``omega = 0``
-    become ``added_mass_inf`` and ``added_mass_zero``; without an infinite
-    frequency, ``added_mass_inf`` is fitted with Ogilvie's relation.
-    ``reference_points`` (m, one row per body) is the point rotations are taken
-    about, which Capytaine's export does not record.
+    leaves them so when a low-frequency solve fails) are dropped with a warning.
+    Rows at ``omega = inf`` and ``omega = 0`` become ``added_mass_inf`` and
+    ``added_mass_zero``; without an infinite frequency, ``added_mass_inf`` is
+    fitted with Ogilvie's relation (``added_mass_inf_origin = "ogilvie"``).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A file written by ``capytaine.export_dataset(..., format="netcdf")``.
+    reference_points : numpy.ndarray, optional
+        (n_bodies, 3), m: the point each body's rotations are about, which
+        Capytaine's export does not record (default the origin).
+    gravity_in_stiffness : bool, optional
+        Whether the file's hydrostatic stiffness holds the weight terms (it does
+        when the body was given a centre of mass).
+
+    Returns
+    -------
+    HydroDB
+
+    Raises
+    ------
+    InputError
+        When the file cannot be read, is not a Capytaine dataset, lacks a
+        rigid-body DOF or ``rho``/``g``/``water_depth``, or has NaN coefficients
+        inside its frequency range.
     """
     path = Path(path)
     try:

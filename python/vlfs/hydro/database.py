@@ -1,22 +1,28 @@
 """`HydroDB`: frequency-domain hydrodynamic coefficients of one or more rigid bodies.
 
 A thin wrapper around an :class:`xarray.Dataset` whose every array names its
-axes. Dimensions: ``omega`` (rad/s, increasing), ``heading`` (deg), ``i`` and
-``j`` (DOF indices, ``6 * n_bodies``; DOF ``i`` is mode ``i % 6`` of body
-``i // 6``, modes surge, sway, heave, roll, pitch, yaw about the body's
-reference point), ``body`` and ``xyz``.
+axes. Dimensions: ``omega`` (rad/s, increasing), ``heading`` (deg),
+``influenced_dof`` and ``radiating_dof`` (DOF indices, ``6 * n_bodies``; DOF
+``k`` is mode ``k % 6`` of body ``k // 6``, modes surge, sway, heave, roll,
+pitch, yaw about the body's reference point), ``body`` and ``xyz``. The DOF
+dimensions are Capytaine's: a matrix's row is the DOF the force acts on, its
+column the DOF whose motion causes it.
 
 Variables (SI, per body DOF: kg, kg m, kg m^2 and N s/m, ...):
 
-- ``added_mass`` and ``damping`` (omega, i, j): ``A(w)`` and ``B(w)``;
-- ``added_mass_inf`` (i, j): ``A`` at infinite frequency;
-- ``hydrostatic_stiffness`` (i, j): N/m, N, N m; attribute
-  ``gravity_in_stiffness`` says whether the roll/pitch terms ``-m g z_G`` of
-  the body's weight are included;
-- ``excitation`` (omega, heading, i), complex: diffraction plus Froude-Krylov
-  force per metre of wave amplitude (N/m, N m/m);
+- ``added_mass`` and ``damping`` (omega, influenced_dof, radiating_dof):
+  ``A(w)`` and ``B(w)``;
+- ``added_mass_inf`` (influenced_dof, radiating_dof): ``A`` at infinite frequency;
+- ``hydrostatic_stiffness`` (influenced_dof, radiating_dof): N/m, N, N m;
+  attribute ``gravity_in_stiffness`` says whether the roll/pitch terms
+  ``-m g z_G`` of the body's weight are included;
+- ``excitation`` (omega, heading, influenced_dof), complex: diffraction plus
+  Froude-Krylov force per metre of wave amplitude (N/m, N m/m);
 - ``reference_point`` (body, xyz): m, in the database's frame;
-- optional ``added_mass_zero`` (i, j) and ``mass_matrix`` (i, j).
+- optional ``added_mass_zero`` and ``mass_matrix`` (influenced_dof, radiating_dof).
+
+Files written before the DOF dimensions took Capytaine's names (format
+``vlfs-hydro-1``, dimensions ``i`` and ``j``) are read with them renamed.
 
 Phase convention (every reader and writer converts to and from it, as WAMIT
 does): the incident wave elevation at the frame's origin is
@@ -44,7 +50,14 @@ PHASE_CONVENTION = (
     "eta(t) = Re{a exp(i omega t)} at the origin; F(t) = Re{a X exp(i omega t)}; "
     "heading = direction of travel, counter-clockwise from +x"
 )
-FORMAT_MARKER = "vlfs-hydro-1"
+#: The ``format`` attribute of the NetCDF files :meth:`HydroDB.to_netcdf` writes.
+FORMAT_MARKER = "vlfs-hydro-2"
+#: The DOF dimensions of the matrices: row (the force's DOF), column (the motion's DOF).
+DOF_DIMS = ("influenced_dof", "radiating_dof")
+#: Earlier formats :meth:`HydroDB.from_netcdf` reads, and how their dimensions are renamed.
+OLD_FORMATS = {"vlfs-hydro-1": {"i": "influenced_dof", "j": "radiating_dof"}}
+#: Every value of the ``format`` attribute that marks a vlfs database.
+READABLE_FORMATS = (FORMAT_MARKER, *OLD_FORMATS)
 MATRICES = ("added_mass_inf", "hydrostatic_stiffness", "added_mass_zero", "mass_matrix")
 
 
@@ -52,8 +65,18 @@ class HydroDB:
     """Hydrodynamic database of ``n_bodies`` rigid bodies (6 DOF each).
 
     Build one with a reader (:func:`vlfs.read_hydro`), :meth:`from_arrays`, or
-    by wrapping a dataset of the layout in this module's docstring; the
-    constructor checks it and names the first bad variable.
+    by wrapping a dataset of the layout in this module's docstring.
+
+    Parameters
+    ----------
+    dataset : xarray.Dataset
+        Variables, dimensions and attributes of the layout in this module's
+        docstring.
+
+    Raises
+    ------
+    InputError
+        Naming the first variable or attribute that does not fit the layout.
     """
 
     def __init__(self, dataset: xr.Dataset) -> None:
@@ -82,15 +105,65 @@ class HydroDB:
         mass_matrix: np.ndarray | None = None,
         added_mass_inf_origin: str = "file",
     ) -> HydroDB:
-        """Assembles a database from arrays in this module's units and phase convention."""
+        """Assembles a database from arrays in this module's units and phase convention.
+
+        Parameters
+        ----------
+        omega : array_like
+            (n_w,) wave frequencies, rad/s, increasing.
+        added_mass, damping : numpy.ndarray
+            (n_w, n, n): ``A(w)`` (kg, kg m, kg m^2) and ``B(w)`` (N s/m, N s, N m s),
+            row the influenced DOF, column the radiating DOF.
+        added_mass_inf : numpy.ndarray
+            (n, n): added mass at infinite frequency.
+        hydrostatic_stiffness : numpy.ndarray
+            (n, n): N/m, N, N m.
+        excitation : numpy.ndarray
+            (n_w, n_headings, n), complex: force per metre of wave amplitude (N/m,
+            N m/m), ``exp(+i w t)``.
+        headings : array_like
+            (n_headings,) directions the waves travel to, deg, counter-clockwise from +x.
+        rho : float
+            Water density, kg/m^3.
+        g : float
+            Acceleration of gravity, m/s^2.
+        water_depth : float
+            m; ``inf`` for deep water.
+        body_names : sequence of str, optional
+            One per body (``n = 6 * len(body_names)``).
+        reference_points : numpy.ndarray, optional
+            (n_bodies, 3), m: the point each body's rotations are about (default
+            the origin).
+        gravity_in_stiffness : bool, optional
+            Whether the stiffness holds the weight terms ``-m g z_G``.
+        source : str, optional
+            Where the data came from (shown in messages).
+        added_mass_zero, mass_matrix : numpy.ndarray, optional
+            (n, n): added mass at zero frequency; rigid-body mass matrix about the
+            reference points (kg, kg m, kg m^2).
+        added_mass_inf_origin : str, optional
+            How ``added_mass_inf`` was obtained (``"file"``, ``"ogilvie"``,
+            ``"highest-frequency"``).
+
+        Returns
+        -------
+        HydroDB
+
+        Raises
+        ------
+        InputError
+            When the arrays do not fit together (see :class:`HydroDB`).
+        """
         n = np.shape(added_mass_inf)[0]
-        ij = ("i", "j")
         variables: dict[str, Any] = {
-            "added_mass": (("omega", *ij), np.asarray(added_mass, dtype=float)),
-            "damping": (("omega", *ij), np.asarray(damping, dtype=float)),
-            "added_mass_inf": (ij, np.asarray(added_mass_inf, dtype=float)),
-            "hydrostatic_stiffness": (ij, np.asarray(hydrostatic_stiffness, dtype=float)),
-            "excitation": (("omega", "heading", "i"), np.asarray(excitation, dtype=complex)),
+            "added_mass": (("omega", *DOF_DIMS), np.asarray(added_mass, dtype=float)),
+            "damping": (("omega", *DOF_DIMS), np.asarray(damping, dtype=float)),
+            "added_mass_inf": (DOF_DIMS, np.asarray(added_mass_inf, dtype=float)),
+            "hydrostatic_stiffness": (DOF_DIMS, np.asarray(hydrostatic_stiffness, dtype=float)),
+            "excitation": (
+                ("omega", "heading", DOF_DIMS[0]),
+                np.asarray(excitation, dtype=complex),
+            ),
             "reference_point": (
                 ("body", "xyz"),
                 np.zeros((len(body_names), 3))
@@ -100,14 +173,14 @@ class HydroDB:
         }
         for name, value in (("added_mass_zero", added_mass_zero), ("mass_matrix", mass_matrix)):
             if value is not None:
-                variables[name] = (ij, np.asarray(value, dtype=float))
+                variables[name] = (DOF_DIMS, np.asarray(value, dtype=float))
         dataset = xr.Dataset(
             variables,
             coords={
                 "omega": ("omega", np.asarray(omega, dtype=float), {"units": "rad/s"}),
                 "heading": ("heading", np.asarray(headings, dtype=float), {"units": "deg"}),
-                "i": np.arange(n),
-                "j": np.arange(n),
+                DOF_DIMS[0]: np.arange(n),
+                DOF_DIMS[1]: np.arange(n),
                 "body": list(body_names),
                 "xyz": ["x", "y", "z"],
             },
@@ -138,18 +211,22 @@ class HydroDB:
 
     @property
     def n_dof(self) -> int:
-        return self.dataset.sizes["i"]
+        """Number of DOFs, 6 per body."""
+        return self.dataset.sizes[DOF_DIMS[0]]
 
     @property
     def body_names(self) -> list[str]:
+        """The bodies' names, in DOF order."""
         return [str(b) for b in self.dataset.body.values]
 
     @property
     def rho(self) -> float:
+        """Water density (kg/m^3)."""
         return float(self.dataset.attrs["rho"])
 
     @property
     def g(self) -> float:
+        """Acceleration of gravity (m/s^2)."""
         return float(self.dataset.attrs["g"])
 
     @property
@@ -159,14 +236,35 @@ class HydroDB:
 
     @property
     def gravity_in_stiffness(self) -> bool:
+        """Whether ``hydrostatic_stiffness`` holds the weight terms ``-m g z_G``."""
         return bool(self.dataset.attrs["gravity_in_stiffness"])
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """The values of variable ``name`` as a numpy array."""
+        """The values of variable ``name`` as a numpy array.
+
+        Parameters
+        ----------
+        name : str
+            A variable of the dataset, e.g. ``"added_mass"``.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         return self.dataset[name].values
 
     def dof_label(self, i: int) -> str:
-        """``"<body>.<mode>"`` of DOF ``i``."""
+        """The label ``"<body>.<mode>"`` of DOF ``i``.
+
+        Parameters
+        ----------
+        i : int
+            DOF index, ``0 .. n_dof - 1``.
+
+        Returns
+        -------
+        str
+        """
         return f"{self.body_names[i // 6]}.{DOF_NAMES[i % 6]}"
 
     def __repr__(self) -> str:
@@ -181,9 +279,17 @@ class HydroDB:
     # --- time domain -------------------------------------------------------------
 
     def damping_without_spikes(self) -> np.ndarray:
-        """``damping`` with isolated irregular-frequency spikes of each diagonal
-        entry replaced by linear interpolation (the whole row and column of that
-        frequency for the DOF); warns naming the frequencies it changed."""
+        """``damping`` with isolated irregular-frequency spikes removed.
+
+        The spikes of each diagonal entry (:func:`~vlfs.hydro.retardation.find_spikes`)
+        are replaced by linear interpolation over frequency, in the whole row and
+        column of the DOF at those frequencies; a warning names them.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_w, n, n), N s/m, N s, N m s.
+        """
         damping = self["damping"].copy()
         omega = self.omega
         for i in range(self.n_dof):
@@ -203,24 +309,69 @@ class HydroDB:
         return damping
 
     def retardation(self, t: np.ndarray, *, remove_spikes: bool = False) -> np.ndarray:
-        """Radiation kernel ``K(t) = 2/pi int B(w) cos(w t) dw`` (shape ``(n_t, n, n)``,
-        N s/m per s), integrated exactly for piecewise-linear ``B``; see
-        :mod:`vlfs.hydro.retardation` for the treatment of the frequency range's ends."""
+        """Radiation kernel ``K(t) = 2/pi int B(w) cos(w t) dw``.
+
+        Integrated exactly for piecewise-linear ``B``; see
+        :mod:`vlfs.hydro.retardation` for the treatment of the frequency range's ends.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            (n_t,) times, s.
+        remove_spikes : bool, optional
+            Use :meth:`damping_without_spikes` instead of ``damping``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_t, n, n), N/m, N, N m (N s/m per s, ...).
+        """
         damping = self.damping_without_spikes() if remove_spikes else self["damping"]
         return kernel_from_damping(self.omega, damping, np.asarray(t, dtype=float))
 
     def kernel_report(
         self, memory: float, dt: float = 0.05, tolerance: float = 1e-2
     ) -> KernelReport:
-        """How well a memory length of ``memory`` s captures each DOF's kernel."""
+        """How well a memory length captures each DOF's kernel.
+
+        Parameters
+        ----------
+        memory : float
+            Memory length, s.
+        dt : float, optional
+            Time step, s.
+        tolerance : float, optional
+            Relative size of the kernel's tail deemed negligible.
+
+        Returns
+        -------
+        KernelReport
+            See :func:`vlfs.hydro.retardation.report`.
+        """
         return report(self.omega, self["damping"], memory, dt=dt, tolerance=tolerance)
 
     # --- wave forces -----------------------------------------------------------
 
     def heading_weights(self, heading: float) -> list[tuple[int, float]]:
-        """Database headings and weights that interpolate ``heading`` (deg) linearly
-        on the circle; a heading in the widest gap of the database's headings
-        (wider than 1.5 times their typical spacing) is outside it: an error."""
+        """Database headings and weights that interpolate a heading linearly on the circle.
+
+        Parameters
+        ----------
+        heading : float
+            Direction the waves travel to, deg.
+
+        Returns
+        -------
+        list of (int, float)
+            Indices into :attr:`headings` and their weights (one heading with
+            weight 1 when it is in the database).
+
+        Raises
+        ------
+        InputError
+            When ``heading`` is in a gap of the database's headings wider than
+            1.5 times their typical spacing (or 180 deg), i.e. outside them.
+        """
         table = np.mod(self.headings, 360.0)
         target = float(np.mod(heading, 360.0))
         exact = np.flatnonzero(np.abs(np.mod(table - target + 180.0, 360.0) - 180.0) < 1e-9)
@@ -246,10 +397,30 @@ class HydroDB:
         return [(int(order[before]), 1.0 - w), (int(order[after]), w)]
 
     def excitation_at(self, omega: np.ndarray, heading: float) -> np.ndarray:
-        """Excitation (n_w, n) per metre of amplitude at frequencies ``omega`` (rad/s) and
-        one ``heading`` (deg): linear in real and imaginary parts over frequency and
-        heading. Above the last frequency it is zero, below the first it keeps
-        the first frequency's value; both with a warning."""
+        """Excitation per metre of amplitude at given frequencies and one heading.
+
+        Linear in real and imaginary parts over frequency and heading. Above the
+        last frequency it is zero, below the first it keeps the first frequency's
+        value; both with a warning.
+
+        Parameters
+        ----------
+        omega : numpy.ndarray
+            (n_w,) frequencies, rad/s.
+        heading : float
+            Direction the waves travel to, deg.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_w, n), complex, N/m and N m/m, ``exp(+i w t)``.
+
+        Raises
+        ------
+        InputError
+            When ``heading`` is outside the database's headings
+            (:meth:`heading_weights`).
+        """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
         table = sum(w * self["excitation"][:, k, :] for k, w in self.heading_weights(heading))
         known = self.omega
@@ -278,7 +449,18 @@ class HydroDB:
     # --- files -----------------------------------------------------------------
 
     def to_netcdf(self, path: str | Path) -> Path:
-        """Writes the database (complex values split along ``complex`` = re, im)."""
+        """Writes the database to NetCDF (complex values split along ``complex`` = re, im).
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            The file to write (replaced if it exists).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         path = Path(path)
         data = self.dataset.copy()
         x = data["excitation"]
@@ -289,14 +471,34 @@ class HydroDB:
 
     @classmethod
     def from_netcdf(cls, path: str | Path) -> HydroDB:
-        """Reads a file written by :meth:`to_netcdf`."""
+        """Reads a file written by :meth:`to_netcdf`, of this or an earlier vlfs.
+
+        Parameters
+        ----------
+        path : str or pathlib.Path
+            A NetCDF file whose ``format`` attribute is one of ``READABLE_FORMATS``;
+            an earlier format's dimensions are renamed (``OLD_FORMATS``).
+
+        Returns
+        -------
+        HydroDB
+
+        Raises
+        ------
+        InputError
+            When the file is not a vlfs database, or does not fit the layout.
+        """
         with xr.open_dataset(path, engine="h5netcdf") as opened:
             data = opened.load()
-        if data.attrs.get("format") != FORMAT_MARKER:
+        marker = data.attrs.get("format")
+        if marker not in READABLE_FORMATS:
             raise InputError(
                 f"{path}: not a vlfs hydrodynamic database (attribute format "
-                f"{data.attrs.get('format')!r}, expected {FORMAT_MARKER!r})"
+                f"{marker!r}, expected one of {list(READABLE_FORMATS)})"
             )
+        if marker in OLD_FORMATS:
+            data = data.rename(OLD_FORMATS[marker])
+            data.attrs["format"] = FORMAT_MARKER
         x = data["excitation"]
         data["excitation"] = x.sel(complex="re") + 1j * x.sel(complex="im")
         return cls(data.drop_vars("complex"))
@@ -304,14 +506,21 @@ class HydroDB:
     # --- checks ------------------------------------------------------------
 
     def _check(self) -> None:
+        """Checks the dataset against the layout of this module's docstring.
+
+        Raises
+        ------
+        InputError
+            Naming the first variable, dimension or attribute that does not fit.
+        """
         data = self.dataset
         where = data.attrs.get("source") or "hydrodynamic database"
         required = {
-            "added_mass": ("omega", "i", "j"),
-            "damping": ("omega", "i", "j"),
-            "added_mass_inf": ("i", "j"),
-            "hydrostatic_stiffness": ("i", "j"),
-            "excitation": ("omega", "heading", "i"),
+            "added_mass": ("omega", *DOF_DIMS),
+            "damping": ("omega", *DOF_DIMS),
+            "added_mass_inf": DOF_DIMS,
+            "hydrostatic_stiffness": DOF_DIMS,
+            "excitation": ("omega", "heading", DOF_DIMS[0]),
             "reference_point": ("body", "xyz"),
         }
         for name, dims in required.items():
@@ -322,18 +531,18 @@ class HydroDB:
                     f"{where}: {name!r} must have dimensions {dims}, got {data[name].dims}"
                 )
         for name in MATRICES[2:]:
-            if name in data and data[name].dims != ("i", "j"):
-                raise InputError(f"{where}: {name!r} must have dimensions ('i', 'j')")
+            if name in data and data[name].dims != DOF_DIMS:
+                raise InputError(f"{where}: {name!r} must have dimensions {DOF_DIMS}")
         for key in ("rho", "g", "water_depth"):
             value = data.attrs.get(key)
             if not isinstance(value, (int, float, np.floating)) or not value > 0:
                 raise InputError(
                     f"{where}: attribute {key!r} must be a positive number, got {value!r}"
                 )
-        n = data.sizes["i"]
-        if data.sizes["j"] != n or n != 6 * data.sizes["body"]:
+        n, n_radiating = data.sizes[DOF_DIMS[0]], data.sizes[DOF_DIMS[1]]
+        if n_radiating != n or n != 6 * data.sizes["body"]:
             raise InputError(
-                f"{where}: {n} x {data.sizes['j']} DOFs for {data.sizes['body']} bodies; "
+                f"{where}: {n} x {n_radiating} DOFs for {data.sizes['body']} bodies; "
                 "expected 6 DOFs per body"
             )
         omega = data.omega.values
