@@ -42,6 +42,21 @@ def _complex(data: xr.DataArray) -> xr.DataArray:
     return data
 
 
+def _finite(data: xr.DataArray) -> xr.DataArray:
+    """Where the values of an array are finite.
+
+    Parameters
+    ----------
+    data : xarray.DataArray
+
+    Returns
+    -------
+    xarray.DataArray
+        Boolean, with the dimensions and coordinates of ``data``.
+    """
+    return xr.apply_ufunc(np.isfinite, data)
+
+
 def _dof_order(names: Sequence[str], path: Path) -> tuple[list[str], list[int]]:
     """Capytaine's DOFs in vlfs's order.
 
@@ -149,17 +164,18 @@ def read_capytaine(
 
     added = matrix("added_mass")
     damping = matrix("radiation_damping")
-    excitation = np.conj(
+    excitation = (
         _complex(data["excitation_force"])
         .transpose("omega", "wave_direction", "influenced_dof")
         .isel(influenced_dof=order)
+        .conj()
     )
     omega = data.omega.values
 
     bad = ~(
-        np.isfinite(added).all(("influenced_dof", "radiating_dof"))
-        & np.isfinite(damping).all(("influenced_dof", "radiating_dof"))
-        & np.isfinite(excitation).all(("wave_direction", "influenced_dof"))
+        _finite(added).all(("influenced_dof", "radiating_dof"))
+        & _finite(damping).all(("influenced_dof", "radiating_dof"))
+        & _finite(excitation).all(("wave_direction", "influenced_dof"))
     ).values
     special = np.isinf(omega) | (omega == 0)
     bad &= ~special

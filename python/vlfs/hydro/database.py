@@ -422,7 +422,9 @@ class HydroDB:
             (:meth:`heading_weights`).
         """
         omega = np.atleast_1d(np.asarray(omega, dtype=float))
-        table = sum(w * self["excitation"][:, k, :] for k, w in self.heading_weights(heading))
+        table = np.asarray(
+            sum(w * self["excitation"][:, k, :] for k, w in self.heading_weights(heading))
+        )
         known = self.omega
         out = np.empty((omega.size, self.n_dof), dtype=complex)
         for i in range(self.n_dof):
@@ -557,9 +559,9 @@ class HydroDB:
             )
         if not np.all(np.isfinite(data.heading.values)):
             raise InputError(f"{where}: headings must be finite")
-        for name in data.data_vars:
-            values = data[name].values
+        for variable in data.data_vars:
+            values = data[variable].values
             if values.dtype.kind in "fc" and not np.all(np.isfinite(values)):
                 index = tuple(int(k) for k in np.argwhere(~np.isfinite(values))[0])
-                labels = dict(zip(data[name].dims, index, strict=True))
-                raise InputError(f"{where}: {name} is not finite at {labels}")
+                labels = dict(zip(data[variable].dims, index, strict=True))
+                raise InputError(f"{where}: {variable} is not finite at {labels}")

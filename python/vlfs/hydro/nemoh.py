@@ -870,8 +870,9 @@ def _read_stiffness(case: Path, n_bodies: int) -> np.ndarray:
     if single is not None:
         return _read_kh(single)
     for start in (0, 1):
-        paths = [_find([f"KH_{k + start}.dat"], mesh) for k in range(n_bodies)]
-        if all(p is not None for p in paths):
+        found = [_find([f"KH_{k + start}.dat"], mesh) for k in range(n_bodies)]
+        paths = [p for p in found if p is not None]
+        if len(paths) == n_bodies:
             for k, p in enumerate(paths):
                 stiffness[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] = _read_kh(p)
             return stiffness

@@ -181,8 +181,9 @@ def _attributes(
         "wall_time_this_call_s": float(solved_now.elapsed),
         "n_frequencies_solved_now": int(solved_now.n_solved),
     }
-    seconds = [solved_now.results[w].attrs.get("solve_seconds") for w in order]
-    if all(t is not None for t in seconds):  # older cache files did not record it
+    recorded = [solved_now.results[w].attrs.get("solve_seconds") for w in order]
+    seconds = [t for t in recorded if t is not None]
+    if len(seconds) == len(recorded):  # older cache files did not record it
         attrs["bem_solve_time_s"] = float(sum(seconds))
     return attrs
 

@@ -103,6 +103,25 @@ def _downward(point: np.ndarray) -> np.ndarray:
     return np.array([0.0, 0.0, -1.0])
 
 
+def _away_from_axis(centre: np.ndarray) -> Outward:
+    """Normal side of a column wall: away from the column's vertical axis.
+
+    Parameters
+    ----------
+    centre : numpy.ndarray
+        (2,): the axis' x and y, m.
+
+    Returns
+    -------
+    callable
+    """
+
+    def outward(point: np.ndarray) -> np.ndarray:
+        return np.array([point[0] - centre[0], point[1] - centre[1], 0.0])
+
+    return outward
+
+
 class _PanelSet:
     """Vertices and quadrilateral or triangular faces, with outward normals enforced."""
 
@@ -327,11 +346,7 @@ def _module_quarter(resolution: float, lid: bool) -> tuple[Any, Any]:
         vertices = np.concatenate(
             [np.column_stack([centre + radius * ring, np.full(n_theta, z)]) for z in z_levels]
         )
-        hull.add(
-            vertices,
-            _ring_faces(n_vertical, n_theta),
-            lambda p, c=centre: np.array([p[0] - c[0], p[1] - c[1], 0.0]),
-        )
+        hull.add(vertices, _ring_faces(n_vertical, n_theta), _away_from_axis(centre))
         if lid:
             # lid: polar rings at z = 0 around a centre vertex, normals down
             rings = [
