@@ -87,6 +87,47 @@ def test_missing_capytaine_gives_install_hint(monkeypatch):
         bem.paper_module_mesh(10.0)
 
 
+def test_the_package_keeps_the_names_of_the_former_module():
+    from vlfs.hydro import bem
+
+    for name in (
+        "ALL_HEADINGS",
+        "ARRAY_SPACING",
+        "BEMError",
+        "G",
+        "HALF_HEADINGS",
+        "MASS",
+        "RHO",
+        "WATERPLANE_AREA",
+        "XZ_MIRROR_SIGN",
+        "Z_G",
+        "check_paper_hydrostatics",
+        "compute_hydrodynamics",
+        "default_omegas",
+        "hydrostatics",
+        "main",
+        "module_mass_matrix",
+        "paper_array_body",
+        "paper_module_body",
+        "paper_module_mesh",
+        "symmetrized",
+    ):
+        assert name in bem.__all__ and hasattr(bem, name), name
+    assert callable(bem.hydrostatics)  # the function, not the submodule
+
+
+def test_python_dash_m_runs_the_command_line():
+    import subprocess
+
+    done = subprocess.run(
+        [sys.executable, "-m", "vlfs.hydro.bem", "--help"], capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert "python -m vlfs.hydro.bem" in done.stdout
+    for option in ("--output", "--resolution", "--cache", "--modules", "--mesh", "--no-symmetrize"):
+        assert option in done.stdout
+
+
 # --- with Capytaine ------------------------------------------------------------------------
 
 
