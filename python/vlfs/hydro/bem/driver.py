@@ -69,7 +69,6 @@ class FrequencySolver:
         self.rho, self.g, self.water_depth = float(rho), float(g), float(water_depth)
         self.wave_directions = np.asarray(wave_directions, dtype=float)
         self.dofs = dof_names(body)
-        self.method = method
         self.n_threads = n_threads
         self.solver = cpt.BEMSolver(method=method)
 
