@@ -48,6 +48,7 @@ def _finite(data: xr.DataArray) -> xr.DataArray:
     Parameters
     ----------
     data : xarray.DataArray
+        Any array.
 
     Returns
     -------

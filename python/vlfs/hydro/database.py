@@ -128,7 +128,7 @@ class HydroDB:
         g : float
             Acceleration of gravity, m/s^2.
         water_depth : float
-            m; ``inf`` for deep water.
+            Water depth, m; ``inf`` for deep water.
         body_names : sequence of str, optional
             One per body (``n = 6 * len(body_names)``).
         reference_points : numpy.ndarray, optional

@@ -113,6 +113,7 @@ def _read_tec(path: Path) -> tuple[list[str], list[_Zone]]:
     Parameters
     ----------
     path : pathlib.Path
+        The file.
 
     Returns
     -------
@@ -313,6 +314,7 @@ class _NemohCal:
     Attributes
     ----------
     path : pathlib.Path
+        The file.
     rho : float
         kg/m^3.
     g : float
@@ -346,6 +348,7 @@ class _CalLines:
     Parameters
     ----------
     path : pathlib.Path
+        ``Nemoh.cal``.
     """
 
     def __init__(self, path: Path) -> None:
@@ -387,6 +390,7 @@ class _CalLines:
         Parameters
         ----------
         what : str
+            What it should hold, for messages.
 
         Returns
         -------
@@ -408,6 +412,7 @@ class _CalLines:
         Parameters
         ----------
         what : str
+            What it should hold, for messages.
 
         Returns
         -------
@@ -424,7 +429,13 @@ class _CalLines:
         return _int(tokens[0], f"{self.path}, line {lineno}", what), lineno, tokens
 
     def skip(self, count: int) -> None:
-        """Skips ``count`` raw lines (a body's free-form additional lines)."""
+        """Skips raw lines (a body's free-form additional lines).
+
+        Parameters
+        ----------
+        count : int
+            Number of lines, blank and comment lines included.
+        """
         self.position += count
 
 
@@ -493,6 +504,7 @@ def _read_nemoh_cal(path: Path) -> _NemohCal:
     Parameters
     ----------
     path : pathlib.Path
+        The file.
 
     Returns
     -------
@@ -569,7 +581,9 @@ def _find(names: Sequence[str], folders: Sequence[Path]) -> Path | None:
     Parameters
     ----------
     names : sequence of str
+        File names, in order of preference.
     folders : sequence of pathlib.Path
+        Where to look, in order.
 
     Returns
     -------
@@ -634,6 +648,7 @@ def _read_radiation(path: Path) -> _Radiation:
     Parameters
     ----------
     path : pathlib.Path
+        The file.
 
     Returns
     -------
@@ -661,6 +676,7 @@ def _read_excitation(
     Parameters
     ----------
     path : pathlib.Path
+        The file.
     omega : numpy.ndarray
         The radiation file's frequencies, rad/s (each zone must have them).
     n : int
@@ -812,6 +828,7 @@ def _read_kh(path: Path) -> np.ndarray:
     Parameters
     ----------
     path : pathlib.Path
+        The file.
 
     Returns
     -------
@@ -852,6 +869,7 @@ def _read_stiffness(case: Path, n_bodies: int) -> np.ndarray:
     case : pathlib.Path
         The case folder (the files are looked for in ``mesh/`` and then in it).
     n_bodies : int
+        Number of bodies.
 
     Returns
     -------
@@ -918,7 +936,9 @@ def _body_names(cal: _NemohCal | None, n_bodies: int) -> list[str]:
     Parameters
     ----------
     cal : _NemohCal or None
+        ``Nemoh.cal`` (None without one).
     n_bodies : int
+        Number of bodies.
 
     Returns
     -------
@@ -953,7 +973,8 @@ def read_nemoh(
         The case folder (with ``Nemoh.cal``, ``results/`` and ``mesh/``), its
         ``results/`` folder, or a file in either.
     rho, g, water_depth : float, optional
-        kg/m^3, m/s^2, m (0 or ``inf``: deep water). They come from ``Nemoh.cal``;
+        Water density (kg/m^3), gravity (m/s^2) and depth (m; 0 or ``inf``: deep
+        water). They come from ``Nemoh.cal``;
         pass them only without one (given and different from ``Nemoh.cal``'s,
         they are refused: the results are dimensional).
     body_names : sequence of str, optional

@@ -27,6 +27,7 @@ def is_multibody(body: Any) -> bool:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
 
     Returns
     -------
@@ -41,6 +42,7 @@ def components(body: Any) -> list[Any]:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
 
     Returns
     -------
@@ -56,6 +58,7 @@ def rotation_center(body: Any) -> np.ndarray:
     Parameters
     ----------
     body : capytaine.FloatingBody
+        One body.
 
     Returns
     -------
@@ -85,6 +88,7 @@ def rigid_dof_names(body: Any) -> list[str]:
     Parameters
     ----------
     body : capytaine.FloatingBody
+        One body.
 
     Returns
     -------
@@ -114,6 +118,7 @@ def dof_names(body: Any) -> list[str]:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
 
     Returns
     -------

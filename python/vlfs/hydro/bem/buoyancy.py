@@ -31,6 +31,7 @@ def _two_point_quadrature(body: Any) -> Any:
     Parameters
     ----------
     body : capytaine.FloatingBody
+        One body.
 
     Returns
     -------
@@ -62,6 +63,7 @@ def hydrostatics(body: Any, *, rho: float = RHO, g: float = G) -> dict[str, Any]
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
     rho : float, optional
         Water density, kg/m^3.
     g : float, optional
@@ -141,6 +143,7 @@ def is_paper_module(body: Any, hydro: dict[str, Any]) -> bool:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
     hydro : dict
         Its :func:`hydrostatics`.
 

@@ -25,7 +25,7 @@ def frequency_label(omega: float) -> str:
     Parameters
     ----------
     omega : float
-        rad/s, ``0`` and ``inf`` included.
+        Frequency, rad/s, ``0`` and ``inf`` included.
 
     Returns
     -------
@@ -50,11 +50,11 @@ def problem_key(
         Its hull and lid panels (centres, areas, mesh types) and its DOFs (names,
         directions, rotation centres).
     rho : float
-        kg/m^3.
+        Water density, kg/m^3.
     g : float
-        m/s^2.
+        Acceleration of gravity, m/s^2.
     water_depth : float
-        m.
+        Water depth, m.
     headings : numpy.ndarray
         The solved headings, deg.
     method : str
@@ -112,7 +112,7 @@ class FrequencyCache:
         Parameters
         ----------
         omega : float
-            rad/s.
+            Frequency, rad/s.
 
         Returns
         -------
@@ -126,7 +126,7 @@ class FrequencyCache:
         Parameters
         ----------
         omega : float
-            rad/s.
+            Frequency, rad/s.
 
         Returns
         -------
@@ -146,7 +146,7 @@ class FrequencyCache:
         Parameters
         ----------
         omega : float
-            rad/s.
+            Frequency, rad/s.
         data : xarray.Dataset
             The result; its attribute ``key`` is set to this cache's.
         """

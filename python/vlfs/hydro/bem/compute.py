@@ -54,11 +54,11 @@ def _checked_grids(
     Parameters
     ----------
     omegas : array_like
-        rad/s.
+        Frequencies, rad/s.
     headings_deg : array_like
-        deg.
+        Headings, deg.
     water_depth : float
-        m.
+        Water depth, m.
     method : str
         Capytaine's BEM method.
 
@@ -132,17 +132,21 @@ def _attributes(
     cpt : types.ModuleType
         Capytaine.
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
     method : str
+        Capytaine's BEM method.
     symmetric : bool
         Whether the heading symmetry was used.
     solved : numpy.ndarray
         The solved headings, deg.
     weight_in_stiffness : bool
+        Whether the stiffness holds the weight terms.
     hydro : dict
         :func:`hydrostatics`.
     report : list of str
         :func:`check_paper_hydrostatics` (empty if not the paper's module).
     solved_now : SolvedFrequencies
+        The solved frequencies and how long they took.
     order : sequence of float
         Every frequency solved, rad/s.
 
@@ -248,7 +252,7 @@ def compute_hydrodynamics(
     g : float, optional
         Acceleration of gravity, m/s^2.
     water_depth : float, optional
-        m; ``np.inf`` (default) for deep water.
+        Water depth, m; ``np.inf`` (default) for deep water.
     cache : str or os.PathLike, optional
         A folder for the per-frequency results.
     progress : bool, optional

@@ -38,12 +38,13 @@ class FrequencySolver:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
     rho : float
         Water density, kg/m^3.
     g : float
         Acceleration of gravity, m/s^2.
     water_depth : float
-        m; ``inf`` for deep water.
+        Water depth, m; ``inf`` for deep water.
     wave_directions : numpy.ndarray
         Headings of the diffraction problems, rad.
     method : str
@@ -99,10 +100,11 @@ class FrequencySolver:
         Parameters
         ----------
         problem : capytaine.RadiationProblem or capytaine.DiffractionProblem
+            The problem to solve.
         what : str
             The problem, for messages.
         omega : float
-            rad/s.
+            Frequency, rad/s.
 
         Returns
         -------
@@ -135,7 +137,7 @@ class FrequencySolver:
         what : str
             The problem, for messages.
         omega : float
-            rad/s.
+            Frequency, rad/s.
 
         Returns
         -------
@@ -162,7 +164,7 @@ class FrequencySolver:
         Parameters
         ----------
         omega : float
-            rad/s; ``0`` and ``inf`` solve the radiation problems only.
+            Frequency, rad/s; ``0`` and ``inf`` solve the radiation problems only.
 
         Returns
         -------
@@ -230,7 +232,18 @@ class FrequencySolver:
 
 
 def _split(values: np.ndarray) -> np.ndarray:
-    """Complex values as a last axis of (real, imaginary) parts, for NetCDF."""
+    """Complex values as a last axis of (real, imaginary) parts, for NetCDF.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        Complex.
+
+    Returns
+    -------
+    numpy.ndarray
+        Real, with a last axis of length 2.
+    """
     return np.stack([values.real, values.imag], axis=-1)
 
 
@@ -265,8 +278,9 @@ def solve_frequencies(
     Parameters
     ----------
     solver : FrequencySolver
+        The solver of one frequency.
     omegas : sequence of float
-        rad/s, ``inf`` and ``0`` included.
+        Frequencies, rad/s, ``inf`` and ``0`` included.
     cache : FrequencyCache, optional
         Where each frequency is looked for first and stored as soon as it is solved.
     progress : bool, optional

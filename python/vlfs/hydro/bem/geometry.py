@@ -94,12 +94,34 @@ def _panel_count(length: float, size: float, minimum: int = 1) -> int:
 
 
 def _upward(point: np.ndarray) -> np.ndarray:
-    """Normal side of a horizontal face seen from above (the pontoon tops)."""
+    """Normal side of the pontoon tops: up.
+
+    Parameters
+    ----------
+    point : numpy.ndarray
+        (3,): a face's centre, m (not used: the same everywhere).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,): +z.
+    """
     return np.array([0.0, 0.0, 1.0])
 
 
 def _downward(point: np.ndarray) -> np.ndarray:
-    """Normal side of the lid (Capytaine's convention for lids: down)."""
+    """Normal side of the lid: down, Capytaine's convention for lids.
+
+    Parameters
+    ----------
+    point : numpy.ndarray
+        (3,): a face's centre, m (not used: the same everywhere).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,): -z.
+    """
     return np.array([0.0, 0.0, -1.0])
 
 
@@ -414,7 +436,7 @@ def module_mass_matrix(
     Parameters
     ----------
     mass : float, optional
-        kg (default the paper module's).
+        Mass, kg (default the paper module's).
     center_of_gravity : sequence of float, optional
         (3,), m.
     radii_of_gyration : sequence of float, optional

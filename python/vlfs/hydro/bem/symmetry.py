@@ -31,6 +31,7 @@ def is_xz_symmetric(body: Any, tol: float = 1e-6) -> bool:
     Parameters
     ----------
     body : capytaine.FloatingBody or capytaine.Multibody
+        A body or an array of bodies.
     tol : float, optional
         Largest ``|y|`` of a rotation centre, m, and largest mismatch of a mirrored
         panel relative to the body's size.
@@ -107,6 +108,7 @@ def unfolded_excitation(
     index, mirror : numpy.ndarray
         (n,) of :func:`solved_headings`.
     n_bodies : int
+        Number of bodies (6 DOFs each).
 
     Returns
     -------
@@ -129,6 +131,7 @@ def symmetrized(db: HydroDB) -> tuple[HydroDB, dict[str, float]]:
     Parameters
     ----------
     db : HydroDB
+        A database, e.g. of :func:`~vlfs.hydro.bem.compute.compute_hydrodynamics`.
 
     Returns
     -------
