@@ -172,9 +172,9 @@ def find_spikes(omega: np.ndarray, values: np.ndarray, threshold: float = 8.0) -
 class KernelReport:
     """How trustworthy a sampled kernel is, per DOF (diagonal entries).
 
-    ``truncation``: max |K_ii(t)| for t > memory, relative to |K_ii(0)|.
+    ``truncation``: ``max |K_ii(t)|`` for t > memory, relative to ``|K_ii(0)|``.
     ``tail``: B_ii(omega_max) relative to max B_ii (what the frequency range leaves out).
-    ``suggested_memory``: shortest memory (s) after which every |K_ii| stays below
+    ``suggested_memory``: shortest memory (s) after which every ``|K_ii|`` stays below
     ``tolerance`` times its K_ii(0).
     ``passivity``: the most negative eigenvalue of the damping the engine's memory
     gives (the trapezoid sum of the folded kernel, ``Re G(w)``, symmetric part)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ...atomic import write_netcdf
 from ._capytaine import import_capytaine
 from .bodies import dof_names
 
@@ -151,7 +152,4 @@ class FrequencyCache:
             The result; its attribute ``key`` is set to this cache's.
         """
         data.attrs["key"] = self.key
-        path = self.path(omega)
-        partial = path.with_suffix(".part")
-        data.to_netcdf(partial, engine="h5netcdf")
-        os.replace(partial, path)
+        write_netcdf(data, self.path(omega))

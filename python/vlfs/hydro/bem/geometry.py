@@ -32,11 +32,11 @@ from ._capytaine import import_capytaine
 DRAFT = 28.95
 #: Each pontoon's length (x), width (y) and height (z), m.
 PONTOON_LENGTH, PONTOON_WIDTH, PONTOON_HEIGHT = 275.0, 34.5, 12.5
-#: |y| of the pontoons' (and the columns') centre lines, m.
+#: ``|y|`` of the pontoons' (and the columns') centre lines, m.
 PONTOON_Y = 45.0
 #: Radius of the columns, m.
 COLUMN_RADIUS = 12.5
-#: |x| of the columns' centres, m.
+#: ``|x|`` of the columns' centres, m.
 COLUMN_X = (33.75, 101.25)
 #: Stated mass, kg.
 MASS = 2.975e8
