@@ -12,13 +12,11 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar
 
 from .errors import InputError
-
-T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -266,12 +264,18 @@ def key(
     )
 
 
-class Declared(Protocol):
-    """A table class: a frozen dataclass of :func:`key` fields."""
+class Declaration:
+    """Base of the table classes (frozen dataclasses of :func:`key` fields): the
+    TOML table's name, whether it is an array of tables, and its own checks."""
 
     TABLE: ClassVar[str]
-    ARRAY: ClassVar[bool]
-    __dataclass_fields__: ClassVar[dict[str, dataclasses.Field[Any]]]
+    ARRAY: ClassVar[bool] = False
+
+    def validate(self, where: Where) -> None:
+        """Checks across the table's keys (none by default)."""
+
+
+D = TypeVar("D", bound=Declaration)
 
 
 def declared_keys(table: type) -> dict[str, tuple[Key, dataclasses.Field[Any]]]:
@@ -285,7 +289,7 @@ def is_required(field: dataclasses.Field[Any]) -> bool:
     return field.default is dataclasses.MISSING and field.default_factory is dataclasses.MISSING
 
 
-def parse_table(table: type[T], raw: Any, where: Where) -> T:
+def parse_table(table: type[D], raw: Any, where: Where) -> D:
     """``raw`` (a TOML table) checked against ``table``'s declarations: an unknown
     key, a missing required key or a value of the wrong kind is an
     :class:`InputError` naming them; then the table's own ``validate(where)``."""
@@ -304,9 +308,7 @@ def parse_table(table: type[T], raw: Any, where: Where) -> T:
         if is_required(field) and name not in values:
             raise where.error(None, f"needs {name!r}")
     parsed = table(**values)
-    validate: Callable[[Where], None] | None = getattr(parsed, "validate", None)
-    if validate is not None:
-        validate(where)
+    parsed.validate(where)
     return parsed
 
 

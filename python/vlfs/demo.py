@@ -60,20 +60,21 @@ def run_demo(output: Path, n_modules: int = 5, dt: float = 0.05, duration: float
     time = np.arange(round(duration / dt) + 1) * dt
     force = np.zeros((time.size, n_modules))
     force[(time >= 50.0) & (time < 53.0), 0] = 1e8
-    schemes = {"newmark": {}, "generalized-alpha": {"rho_inf": 0.5}}
-    loads = [
+    schemes: dict[str, float | None] = {"newmark": None, "generalized-alpha": 0.5}  # rho_inf
+    runs = [
         solve_cummins(
             mass,
             stiffness,
             force,
             dt,
             scheme=name,
+            rho_inf=rho_inf,
             output_displacement=connector,
             store_states=False,
-            **kw,
-        ).output
-        for name, kw in schemes.items()
+        )
+        for name, rho_inf in schemes.items()
     ]
+    loads = [run.output for run in runs if run.output is not None]
     data = xr.Dataset(
         {
             "connector_force": (("scheme", "time", "joint"), np.stack(loads), {"units": "N"}),

@@ -78,17 +78,20 @@ def solve_cummins(
     else:
         _newmark(mass, stiffness, B, kernel, force, dt, (scheme, beta, gamma, rho_inf), x, v, a)
     output = None
-    if output_displacement is not None or output_velocity is not None:
-        n_out = (output_displacement if output_displacement is not None else output_velocity).shape[
-            0
-        ]
-        output = np.zeros((n_steps, n_out))
+    maps = [m for m in (output_displacement, output_velocity) if m is not None]
+    if maps:
+        output = np.zeros((n_steps, maps[0].shape[0]))
         if output_displacement is not None:
             output += x @ output_displacement.T
         if output_velocity is not None:
             output += v @ output_velocity.T
-    keep_states = (x, v, a) if store_states else (None, None, None)
-    return CumminsResult(np.arange(n_steps) * dt, *keep_states, output)
+    return CumminsResult(
+        time=np.arange(n_steps, dtype=np.float64) * dt,
+        displacement=x if store_states else None,
+        velocity=v if store_states else None,
+        acceleration=a if store_states else None,
+        output=output,
+    )
 
 
 def _newmark(mass, stiffness, B, kernel, force, dt, scheme, x, v, a) -> None:

@@ -21,7 +21,7 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import tomli_w
@@ -33,6 +33,7 @@ else:  # pragma: no cover - Python 3.10
 
 from .declarations import (
     Boolean,
+    Declaration,
     Headings,
     Integer,
     Names,
@@ -58,14 +59,14 @@ from .structure import Connector, Module, Mooring, Structure
 #: ``[solver] radiation``: the exact (truncated) convolution or a state-space fit of it.
 RADIATION_CHOICES = ("convolution", "state-space")
 SPECTRA = ("jonswap", "pm", "regular")
+T = TypeVar("T")
 
 
 @dataclass(frozen=True, kw_only=True)
-class HydroTable:
+class HydroTable(Declaration):
     """``[hydro]``: the hydrodynamic database and how to read it."""
 
     TABLE: ClassVar[str] = "hydro"
-    ARRAY: ClassVar[bool] = False
 
     file: str = key(
         Text(),
@@ -129,7 +130,7 @@ class HydroTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class ModuleTable:
+class ModuleTable(Declaration):
     """``[[module]]``: a rigid module."""
 
     TABLE: ClassVar[str] = "module"
@@ -172,11 +173,12 @@ class ModuleTable:
         """The inertia tensor about the centre of gravity (kg m^2, 3 x 3, diagonal)."""
         if self.inertia is not None:
             return np.diag(self.inertia)
+        assert self.radii_of_gyration is not None  # validate: one of the two
         return self.mass * np.diag(np.square(self.radii_of_gyration))
 
 
 @dataclass(frozen=True, kw_only=True)
-class ConnectorTable:
+class ConnectorTable(Declaration):
     """``[[connector]]``: linear springs and dashpots in x, y, z between two modules."""
 
     TABLE: ClassVar[str] = "connector"
@@ -206,7 +208,7 @@ class ConnectorTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class MooringTable:
+class MooringTable(Declaration):
     """``[[mooring]]``: linear springs and dashpots in x, y, z from a module point to the ground."""
 
     TABLE: ClassVar[str] = "mooring"
@@ -229,11 +231,10 @@ class MooringTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class SeaTable:
+class SeaTable(Declaration):
     """``[sea]``: an irregular sea (JONSWAP, Pierson-Moskowitz) or a regular wave."""
 
     TABLE: ClassVar[str] = "sea"
-    ARRAY: ClassVar[bool] = False
 
     spectrum: str = key(Text(SPECTRA), "the sea: a spectrum, or one regular wave")
     heading: tuple[float, ...] = key(
@@ -341,7 +342,7 @@ class SeaTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class ImpactTable:
+class ImpactTable(Declaration):
     """``[[impact]]``: a prescribed load (a ship collision) at a point of a module."""
 
     TABLE: ClassVar[str] = "impact"
@@ -378,11 +379,10 @@ class ImpactTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class TimeTable:
+class TimeTable(Declaration):
     """``[time]``: the record."""
 
     TABLE: ClassVar[str] = "time"
-    ARRAY: ClassVar[bool] = False
 
     duration: float = key(Number(positive=True), "length of the record, from rest", unit="s")
     dt: float = key(Number(positive=True), "time step", unit="s")
@@ -399,11 +399,10 @@ class TimeTable:
 
 
 @dataclass(frozen=True, kw_only=True)
-class SolverTable:
+class SolverTable(Declaration):
     """``[solver]``: the time integration and the radiation model."""
 
     TABLE: ClassVar[str] = "solver"
-    ARRAY: ClassVar[bool] = False
 
     scheme: str = key(
         Text(tuple(SCHEME_PARAMETERS)),
@@ -495,7 +494,7 @@ class SolverTable:
 
 
 #: The tables of a scenario file: (attribute, table class), in the order they are checked.
-TABLES: tuple[tuple[str, type], ...] = (
+TABLES: tuple[tuple[str, type[Declaration]], ...] = (
     ("hydro", HydroTable),
     ("modules", ModuleTable),
     ("connectors", ConnectorTable),
@@ -513,6 +512,12 @@ def _database(path: str, options: tuple[tuple[str, Any], ...], stamp: int) -> Hy
     """The database at ``path`` read with ``options`` as of modification time ``stamp``
     (one at a time: they can be large)."""
     return read_hydro(path, **dict(options))
+
+
+def _given(value: T | None) -> T:
+    """A key that the table's checks made sure is given."""
+    assert value is not None
+    return value
 
 
 def _frozen(value: Any) -> Any:
@@ -632,22 +637,25 @@ class Scenario:
                         f"{where('connector', k, c).at('between')}: unknown module "
                         f"{p!r}; modules are {names}"
                     )
-        for table, items in (("mooring", self.moorings), ("impact", self.impacts)):
-            for k, item in enumerate(items):
-                if item.module not in names:
-                    raise InputError(
-                        f"{where(table, k, item).at('module')}: unknown module "
-                        f"{item.module!r}; modules are {names}"
-                    )
+        placed: list[tuple[str, int, MooringTable | ImpactTable]] = [
+            ("mooring", k, m) for k, m in enumerate(self.moorings)
+        ]
+        placed += [("impact", k, i) for k, i in enumerate(self.impacts)]
+        for table, k, entry in placed:
+            if entry.module not in names:
+                raise InputError(
+                    f"{where(table, k, entry).at('module')}: unknown module "
+                    f"{entry.module!r}; modules are {names}"
+                )
         time = Where(src, "[time]", table_lines(lines, "time", None))
         if self.time.dt >= self.time.duration:
             raise time.error(
                 "dt", f"({self.time.dt}) must be smaller than duration ({self.time.duration})"
             )
-        for k, item in enumerate(self.impacts):
-            end = item.start + item.duration
+        for k, impact in enumerate(self.impacts):
+            end = impact.start + impact.duration
             if end > self.time.duration:
-                raise where("impact", k, item).error(
+                raise where("impact", k, impact).error(
                     None,
                     f"start + duration = {end} s is past the simulated {self.time.duration} s",
                 )
@@ -674,7 +682,7 @@ class Scenario:
         """The case without impacts; ``text`` stays the file's."""
         return dataclasses.replace(self, impacts=())
 
-    def with_keys(self, **tables: Mapping[str, Any]) -> Scenario:
+    def with_keys(self, **tables: Any) -> Scenario:
         """Another scenario: the keys given per table (``time={"duration": 3600.0}``,
         a value of None removes a key) replace this one's, and the result is checked
         as a file would be; its ``text`` is its tables written as TOML. Array tables
@@ -686,7 +694,7 @@ class Scenario:
             if table is None:
                 raise InputError(f"with_keys: no table {name!r}; tables are {sorted(by_name)}")
             if table.ARRAY:
-                raw[table.TABLE] = [dict(v) for v in values]  # type: ignore[union-attr]
+                raw[table.TABLE] = [dict(v) for v in values]
                 continue
             merged = dict(raw.get(table.TABLE, {}))
             for k, v in values.items():
@@ -794,17 +802,17 @@ class Scenario:
         (default: ``[sea] seed``) fixes an irregular sea's realisation."""
         sea, heading = self.sea, self.single_heading()
         if sea.spectrum == "regular":
-            amplitude = sea.amplitude if sea.amplitude is not None else sea.height / 2
-            omega = sea.omega if sea.omega is not None else 2 * np.pi / sea.period
+            amplitude = sea.amplitude if sea.amplitude is not None else _given(sea.height) / 2
+            omega = sea.omega if sea.omega is not None else 2 * np.pi / _given(sea.period)
             return regular_wave(amplitude, omega, heading, sea.phase)
         return irregular_sea(
             sea.spectrum,
-            sea.hs,
-            sea.tp,
+            _given(sea.hs),
+            _given(sea.tp),
             heading=heading,
-            omega_min=sea.omega_min,
-            omega_max=sea.omega_max,
-            components=sea.components,
+            omega_min=_given(sea.omega_min),
+            omega_max=_given(sea.omega_max),
+            components=_given(sea.components),
             seed=sea.seed if seed is None else seed,
             gamma=sea.gamma,
             frequencies=sea.frequencies,

@@ -549,6 +549,7 @@ def read_wamit(
     _, k_c, m_x = _exponents(n)
     d1 = _dimensional_1(p1, n, rho, ulen)
     added, damping = d1["added_mass"], d1["damping"]
+    assert added is not None and damping is not None  # every .1 file has them
     stiffness = _dense(hst, n) * (rho * g * float(ulen) ** k_c)
     excitation = xbar * (rho * g * float(ulen) ** m_x)
     if d1["added_mass_inf"] is not None:
