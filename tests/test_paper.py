@@ -1,7 +1,8 @@
 """The paper's findings (Gu et al. 2015, section 4), on the shipped example.
 
-examples/paper.toml on the shipped database of the paper's module; the README
-puts the peak numbers next to the paper's and explains the differences.
+examples/paper.toml on the shipped database of the paper's module;
+docs/user_guide/paper_example.md puts the peak numbers next to the paper's and
+explains the differences.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def test_the_five_modules_keep_bitwise_identical_kernels_after_folding():
 def test_a_three_hour_oblique_storm_on_the_shipped_example_stays_stationary():
     # With the shipped 120 s of memory the connector loads of a 3-hour storm at
     # 75 deg keep their first hour's level to the end (with 60 s, x and y grew by
-    # 40% and 100% in the third hour: README "Long records").
+    # 40% and 100% in the third hour: docs/user_guide/long_records.md).
     scenario = Scenario.from_toml(PAPER).with_heading(75.0).without_impacts()
     scenario = scenario.with_keys(time={"duration": 3 * 3600.0})
     data = simulate(scenario)
