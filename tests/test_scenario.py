@@ -6,9 +6,11 @@ import re
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 from vlfs.errors import InputError
 from vlfs.scenario import Scenario
+from vlfs.simulate import simulate
 
 CHAIN = Path(__file__).parent / "scenarios" / "sphere_chain.toml"
 TEXT = CHAIN.read_text()
@@ -173,3 +175,14 @@ def test_changed_keys_are_checked_as_a_file_and_written_back():
         s.with_keys(solver={"rho_inf": 0.5})
     with pytest.raises(InputError, match="no table 'clock'"):
         s.with_keys(clock={"dt": 1.0})
+
+
+@pytest.mark.filterwarnings("ignore:.*lowest frequencies with NaN coefficients:UserWarning")
+def test_output_every_keeps_every_kth_sample_of_the_same_run():
+    every = parse(TEXT).with_keys(time={"duration": 20.0, "output_every": 4})
+    full = simulate(every.with_keys(time={"output_every": None}))
+    kept = simulate(every)
+    assert kept.time.size == 101 and full.time.size == 401
+    assert np.array_equal(kept.connector_force.values, full.connector_force.values[::4])
+    with pytest.raises(InputError, match=re.escape("[time] output_every must be an integer >= 1")):
+        every.with_keys(time={"output_every": 0})

@@ -392,6 +392,12 @@ class TimeTable(Declaration):
         unit="s",
         default=0.0,
     )
+    output_every: int = key(
+        Integer(1),
+        "keep every k-th sample in the results of `vlfs run` and `simulate` (every step "
+        "is still taken)",
+        default=1,
+    )
 
     def samples(self) -> np.ndarray:
         """The sample times ``0, dt, ..., duration`` (s)."""

@@ -72,7 +72,7 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         t.size, n_conn, 3
     )
     hydro = structure.hydro
-    return xr.Dataset(
+    data = xr.Dataset(
         {
             "connector_force": (
                 ("time", "connector", "direction"),
@@ -107,3 +107,4 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
             "scenario": scenario.text,
         },
     )
+    return data.isel(time=slice(None, None, scenario.time.output_every))
