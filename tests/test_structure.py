@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from vlfs.errors import InputError
-from vlfs.impacts import Impact
+from vlfs.impact_loads import Impact
 from vlfs.scenario import Scenario
 from vlfs.sea import wavenumber
 from vlfs.structure import gravity_stiffness, point_motion, rigid_body_mass

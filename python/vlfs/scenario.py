@@ -52,7 +52,7 @@ from .engine import SCHEME_PARAMETERS, Scheme, scheme_from_name
 from .errors import InputError
 from .hydro import DOF_NAMES, HydroDB, read_hydro
 from .hydro.statespace import DEFAULT_TOLERANCE
-from .impacts import SHAPES, Impact
+from .impact_loads import SHAPES, Impact
 from .sea import FREQUENCY_CHOICES, WaveComponents, irregular_sea, regular_wave
 from .structure import Connector, Module, Mooring, Structure
 

@@ -25,7 +25,7 @@ import numpy as np
 from .errors import InputError
 from .hydro import HydroDB
 from .hydro.retardation import fold_tail
-from .impacts import Impact
+from .impact_loads import Impact
 from .sea import WaveComponents, wavenumber
 
 

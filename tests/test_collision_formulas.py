@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from vlfs.collision import (
+from vlfs.collision_formulas import (
     COLLISION_FORMULAS,
     GU_2015_CASE,
     GU_2015_TABLE_1,
