@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -316,3 +317,21 @@ def test_a_long_campaign_on_a_memory_that_is_not_passive_is_warned_about():
     with pytest.warns(UserWarning, match=r"passivity correction moved the fit by 1\.3%"):
         fitted = montecarlo(short_memory, 1, duration=1800.0, progress=False)
     assert fitted.attrs["radiation"] == "state-space"
+
+
+def test_a_chunk_whose_numbers_were_changed_is_refused_naming_it(scenario, tmp_path):
+    # Ten bytes of the stored standard deviations flipped: the file still reads, and
+    # without the contents' checksum the changed numbers would be assembled.
+    store = tmp_path / "store"
+    first = montecarlo(scenario.without_impacts(), 2, batch=1, store=store, progress=False)
+    chunk = sorted(store.glob("*.nc"))[0]
+    raw = bytearray(chunk.read_bytes())
+    stored = np.ascontiguousarray(first["std"].sel(seed=0).values).tobytes()
+    at = raw.find(stored)
+    assert at > 0, "the chunk's std values are stored as they are"
+    raw[at + 3 : at + 13] = bytes(b ^ 0x5A for b in raw[at + 3 : at + 13])
+    chunk.write_bytes(bytes(raw))
+    with pytest.raises(
+        InputError, match=f"corrupt checkpoint {re.escape(str(chunk))}: its results"
+    ):
+        montecarlo(scenario.without_impacts(), 2, batch=1, store=store, progress=False)

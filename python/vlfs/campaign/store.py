@@ -1,11 +1,14 @@
 """A campaign's checkpoint store: a folder with one NetCDF file per finished chunk,
-each tied to its work by a fingerprint, so a campaign started again reuses what is
-done and a chunk of other work is never taken for it."""
+each tied to its work by a fingerprint and to its contents by a checksum, so a
+campaign started again reuses what is done, and neither a chunk of other work nor
+a damaged one is ever taken for it."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
+
+import hashlib
 
 import numpy as np
 import xarray as xr
@@ -15,10 +18,20 @@ from ..errors import InputError
 from .plan import STATISTICS, Chunk
 
 #: The format of a chunk file (changed whenever its contents change meaning).
-CHUNK_FORMAT = "vlfs-campaign-chunk-2"
+CHUNK_FORMAT = "vlfs-campaign-chunk-3"
 #: Dimensions of the results in a chunk file.
 DIMENSIONS = {"peaks": ("case", "seed", "output", "rank")}
 CHUNK_DIMENSIONS = ("case", "seed", "output")
+
+
+def contents_checksum(values: dict[str, Any]) -> str:
+    """SHA-256 of a chunk's results: each one's name, dtype, shape and bytes, in name order."""
+    digest = hashlib.sha256()
+    for name in sorted(values):
+        array = np.ascontiguousarray(values[name])
+        digest.update(f"{name} {array.dtype.str} {array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
 
 
 class ChunkStore:
@@ -49,9 +62,13 @@ class ChunkStore:
                 f"corrupt checkpoint {path}: cannot be read ({err}); delete it to run its "
                 "seeds again"
             ) from None
+        if data.attrs.get("format") != CHUNK_FORMAT:
+            raise InputError(
+                f"checkpoint {path} is in the format {data.attrs.get('format')!r}, not "
+                f"{CHUNK_FORMAT!r} (another vlfs wrote it); delete it to run its seeds again"
+            )
         if (
-            data.attrs.get("format") != CHUNK_FORMAT
-            or data.attrs.get("fingerprint") != fingerprint
+            data.attrs.get("fingerprint") != fingerprint
             or list(data.seed.values) != list(chunk.seeds)
             or any(name not in data for name in names)
         ):
@@ -60,6 +77,11 @@ class ChunkStore:
                 "or peaks differ); use another store or delete it"
             )
         values = {name: data[name].values for name in names}
+        if contents_checksum(values) != data.attrs.get("contents_sha256"):
+            raise InputError(
+                f"corrupt checkpoint {path}: its results do not match the checksum they were "
+                "stored with (the file was changed or damaged); delete it to run its seeds again"
+            )
         if not all(np.all(np.isfinite(values[name])) for name in STATISTICS):
             raise InputError(f"corrupt checkpoint {path}: non-finite statistics; delete it")
         return values
@@ -75,6 +97,10 @@ class ChunkStore:
                 for name, value in values.items()
             },
             coords={"seed": list(chunk.seeds)},
-            attrs={"format": CHUNK_FORMAT, "fingerprint": fingerprint},
+            attrs={
+                "format": CHUNK_FORMAT,
+                "fingerprint": fingerprint,
+                "contents_sha256": contents_checksum(values),
+            },
         )
         write_netcdf(data, path)
