@@ -5,10 +5,9 @@ a damaged one is ever taken for it."""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any
-
-import hashlib
 
 import numpy as np
 import xarray as xr
