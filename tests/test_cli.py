@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import shutil
+import stat
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -77,3 +81,39 @@ def test_bem_passes_its_options_through(capsys):
         main(["bem", "--help"])
     assert exit_.value.code == 0
     assert "--output" in capsys.readouterr().out
+
+
+def run_cli(*arguments: str) -> subprocess.CompletedProcess[str]:
+    """``python -m vlfs`` with ``arguments``, as a user runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "vlfs", *arguments], capture_output=True, text=True, timeout=300
+    )
+
+
+def refused(done: subprocess.CompletedProcess[str], message: str) -> bool:
+    """The command failed with a one-line message and no traceback."""
+    return done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr
+
+
+def test_outputs_that_would_destroy_something_are_refused_before_any_work(chain, tmp_path):
+    text = chain.read_text()
+    folder = tmp_path / "a folder"
+    folder.mkdir()
+    fifo = tmp_path / "a pipe"
+    os.mkfifo(fifo)
+    a_file = tmp_path / "a file"
+    a_file.write_text("kept")
+    assert refused(run_cli("run", str(chain), "-o", str(folder)), "is a folder")
+    assert refused(run_cli("run", str(chain), "-o", str(fifo)), "is not a regular file")
+    assert refused(run_cli("run", str(chain), "-o", str(chain)), "is an input of this run")
+    assert chain.read_text() == text and stat.S_ISFIFO(fifo.stat().st_mode)
+    out = tmp_path / "out.nc"
+    assert refused(run_cli("run", str(chain), "-o", str(out), "--plot", str(a_file)), "is a file")
+    assert not out.exists(), "checked before the results were computed and written"
+    done = run_cli("montecarlo", str(chain), "--seeds", "1", "--store", str(a_file))
+    assert refused(done, "is a file, not a folder")
+    assert refused(
+        run_cli("extremes", str(out), "--connector", "AB", "-o", str(a_file)), "is a file"
+    )
+    assert refused(run_cli("schema", "-o", str(folder)), "is a folder")
+    assert a_file.read_text() == "kept"

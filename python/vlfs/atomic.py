@@ -5,12 +5,46 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import xarray as xr
 
 from .errors import InputError
+
+
+def check_file_target(path: str | Path, *, inputs: Sequence[str | Path] = ()) -> Path:
+    """``path`` as an output file, checked before any work: it must not exist or be a
+    regular file, and must not be one of the ``inputs`` (e.g. the scenario file).
+
+    Raises
+    ------
+    InputError
+        Naming ``path`` and what it is instead.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_file():
+        kind = "a folder" if path.is_dir() else "not a regular file"
+        raise InputError(f"{path}: is {kind}; give a file name to write to")
+    for given in inputs:
+        if path.exists() and Path(given).exists() and os.path.samefile(path, given):
+            raise InputError(f"{path}: is an input of this run ({given}); give another file")
+    return path
+
+
+def check_folder_target(path: str | Path) -> Path:
+    """``path`` as an output folder, checked before any work: it must not exist or be
+    a folder.
+
+    Raises
+    ------
+    InputError
+        Naming ``path`` when it is a file.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path}: is a file, not a folder; give a folder to write into")
+    return path
 
 
 def write_atomically(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -21,9 +55,7 @@ def write_atomically(path: str | Path, write: Callable[[Path], None]) -> Path:
     folder, a device, a pipe) is an :class:`~vlfs.errors.InputError`, and nothing is
     written. Missing parent folders are made.
     """
-    path = Path(path)
-    if path.exists() and not path.is_file():
-        raise InputError(f"{path}: exists and is not a regular file; refusing to replace it")
+    path = check_file_target(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     os.close(handle)

@@ -12,19 +12,23 @@ import numpy as np
 import xarray as xr
 
 from . import __version__
+from .atomic import check_file_target, check_folder_target, write_atomically, write_netcdf
 from .errors import VlfsError
 
 
 def _run(args: argparse.Namespace) -> int:
-    from .atomic import write_netcdf
     from .load_cases import run_load_cases, summary_table
     from .plots import plot_connector_loads
     from .scenario import Scenario
 
+    output = check_file_target(
+        args.output or Path(args.scenario).with_suffix(".nc").name, inputs=[args.scenario]
+    )
+    if args.plot:
+        check_folder_target(args.plot)
     scenario = Scenario.from_toml(args.scenario)
     data = run_load_cases(scenario)
-    output = args.output or Path(args.scenario).with_suffix(".nc").name
-    path = write_netcdf(data, Path(output))
+    path = write_netcdf(data, output)
     print(summary_table(data))
     print(f"wrote {path}")
     if args.plot:
@@ -46,13 +50,15 @@ def _connect(address: str):
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from .atomic import write_netcdf
     from .montecarlo import montecarlo
     from .scenario import Scenario
 
     scenario = Scenario.from_toml(args.scenario)
-    output = Path(args.output or Path(args.scenario).with_suffix(".campaign.nc").name)
-    store = args.store or output.with_name(output.name + ".store")
+    output = check_file_target(
+        args.output or Path(args.scenario).with_suffix(".campaign.nc").name,
+        inputs=[args.scenario],
+    )
+    store = check_folder_target(args.store or output.with_name(output.name + ".store"))
     client = _connect(args.scheduler) if args.scheduler else None
     try:
         runs = [
@@ -100,6 +106,7 @@ def _read(path: Path, what: str) -> xr.Dataset:
 def _extremes(args: argparse.Namespace) -> int:
     from .extremes import fit_maxima, plot_fit, return_level_interval
 
+    folder = check_folder_target(args.output)
     data = _read(args.campaign, "campaign")
     if "max" not in data or "seed" not in data.dims:
         raise VlfsError(f"{args.campaign}: not a `vlfs montecarlo` file (no max by seed)")
@@ -111,7 +118,6 @@ def _extremes(args: argparse.Namespace) -> int:
             raise VlfsError(
                 f"{name}: {values!r} is not in the file's {list(map(str, data[dim].values))}"
             )
-    folder = Path(args.output)
     folder.mkdir(parents=True, exist_ok=True)
     print(
         f"{args.law} fit of per-seed maxima (MN), {args.connector} {args.direction}, "
@@ -158,7 +164,7 @@ def _plot(args: argparse.Namespace) -> int:
             f"--connector: unknown {sorted(unknown)}; the file has "
             f"{[str(c) for c in data.connector.values]}"
         )
-    figures = plot_connector_loads(data, Path(args.output), args.connector)
+    figures = plot_connector_loads(data, check_folder_target(args.output), args.connector)
     for figure in figures:
         print(f"wrote {figure}")
     return 0
@@ -196,10 +202,7 @@ def _schema(args: argparse.Namespace) -> int:
     if args.output is None:
         print(text, end="")
         return 0
-    try:
-        args.output.write_text(text)
-    except OSError as err:
-        raise VlfsError(f"{args.output}: cannot be written: {err}") from None
+    write_atomically(check_file_target(args.output), lambda path: path.write_text(text))
     print(f"wrote {args.output}")
     return 0
 
@@ -209,7 +212,7 @@ def _demo(args: argparse.Namespace) -> int:
 
     if args.modules < 2:
         raise VlfsError("--modules must be at least 2")
-    path = run_demo(args.output, n_modules=args.modules)
+    path = run_demo(check_folder_target(args.output), n_modules=args.modules)
     with xr.open_dataset(path, engine="h5netcdf") as data:
         print(f"wrote {path} and {path.with_suffix('.png')}")
         print("peak |connector force| (MN) per joint:")
