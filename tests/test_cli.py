@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import xarray as xr
 from vlfs.cli import main
@@ -117,3 +118,22 @@ def test_outputs_that_would_destroy_something_are_refused_before_any_work(chain,
     )
     assert refused(run_cli("schema", "-o", str(folder)), "is a folder")
     assert a_file.read_text() == "kept"
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_the_printed_statistics_leave_out_the_ramp_and_the_file_says_how_it_was_made(
+    chain, tmp_path, capsys
+):
+    out = tmp_path / "chain.nc"
+    assert main(["run", str(chain), "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "connector loads from t = 60 s (after the 60 s ramp)" in printed
+    row = next(r for r in printed.splitlines() if r.split()[1:4] == ["waves", "AB", "z"])
+    with xr.open_dataset(out, engine="h5netcdf") as data:
+        load = data.connector_force.sel(heading=0.0, case="waves", connector="AB", direction="z")
+        after = load.sel(time=slice(60.0, None)).values / 1e6
+        assert float(row.split()[-1]) == pytest.approx(np.std(after), abs=1e-3)
+        # the ramp would show: twice the printed resolution of 0.001 MN
+        assert abs(np.std(load.values / 1e6) - np.std(after)) > 0.002
+        assert (data.attrs["dt_s"], data.attrs["ramp_s"]) == (0.05, 60.0)
+        assert "numpy " in data.attrs["dependencies"] and "T" in data.attrs["created_utc"]

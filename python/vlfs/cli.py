@@ -51,6 +51,7 @@ def _connect(address: str):
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import montecarlo
+    from .provenance import provenance
     from .scenario import Scenario
 
     scenario = Scenario.from_toml(args.scenario)
@@ -81,6 +82,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     data = xr.concat(runs, dim="heading", combine_attrs="drop_conflicts").assign_coords(
         heading=("heading", scenario.headings, {"units": "deg"})
     )
+    data.attrs.update(provenance())
     write_netcdf(data, output)
     peak = data["max"].max("seed") / 1e6
     print(f"{'heading':>7} {'case':>12} {'conn':>5} {'dir':>3} {'max over seeds MN':>18}")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .provenance import provenance
 from .scenario import Scenario
 from .simulate import simulate
 
@@ -30,15 +31,21 @@ def run_load_cases(scenario: Scenario) -> xr.Dataset:
     data = xr.concat(per_heading, dim="heading", combine_attrs="drop_conflicts")
     data = data.assign_coords(heading=("heading", scenario.headings, {"units": "deg"}))
     data.attrs.pop("heading_deg", None)
+    data.attrs.update(provenance())  # the cases' creation times differ: the whole's
     return data
 
 
 def summary_table(data: xr.Dataset) -> str:
-    """Max, min and standard deviation (MN) of each connector's load per direction."""
-    force = data.connector_force / 1e6
+    """Max, min and standard deviation (MN) of each connector's load per direction,
+    over the record after the start-up ramp (``ramp_s``; from the first sample at or
+    after it, as :func:`vlfs.montecarlo` takes them)."""
+    dt, ramp = float(data.attrs["dt_s"]), float(data.attrs["ramp_s"])
+    start = min(np.ceil(ramp / dt) * dt, float(data.time[-1]))
+    force = data.connector_force.where(data.time >= start - 0.5 * dt, drop=True) / 1e6
     lines = [
+        f"connector loads from t = {float(force.time[0]):g} s (after the {ramp:g} s ramp)",
         f"{'heading':>7} {'case':>12} {'conn':>5} {'dir':>3} "
-        f"{'max MN':>9} {'min MN':>9} {'std MN':>9}"
+        f"{'max MN':>9} {'min MN':>9} {'std MN':>9}",
     ]
     for heading in data.heading.values:
         for case in data.case.values:

@@ -6,6 +6,7 @@ import numpy as np
 import xarray as xr
 
 from .hydro import DOF_NAMES
+from .provenance import provenance
 from .scenario import Scenario
 from .scenario_model import ScenarioModel, ramp_factor
 from .sea import WaveComponents
@@ -47,8 +48,6 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         the relative frequency-response error, and ``state_space_kernel_error``,
         see :class:`vlfs.hydro.statespace.StateSpace`).
     """
-    from . import __version__
-
     heading = scenario.single_heading()
     model = ScenarioModel.of(scenario)
     structure = model.structure
@@ -101,8 +100,10 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
             "title": scenario.title,
             "heading_deg": heading,
             "seed": scenario.sea.seed,
+            "dt_s": dt,
+            "ramp_s": scenario.time.ramp,
             **model.attributes(),
-            "vlfs_version": __version__,
+            **provenance(),
             "hydro_source": str(hydro.dataset.attrs.get("source", "")),
             "scenario": scenario.text,
         },

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..provenance import provenance
 from ..simulate import DIRECTIONS
 from .execution import Results
 from .plan import STATISTICS, CampaignPlan
@@ -13,8 +14,6 @@ from .plan import STATISTICS, CampaignPlan
 
 def campaign_dataset(plan: CampaignPlan, results: Results) -> xr.Dataset:
     """The dataset :func:`vlfs.montecarlo` returns, from the chunks' ``results``."""
-    from .. import __version__
-
     scenario, structure = plan.scenario, plan.model.structure
     cases, seeds = list(plan.cases), list(plan.seeds)
     joined = {
@@ -42,7 +41,7 @@ def campaign_dataset(plan: CampaignPlan, results: Results) -> xr.Dataset:
             "seed_derivation": "numpy.random.SeedSequence(entropy=[sea] seed, spawn_key=(i,))",
             "base_seed": scenario.sea.seed,
             **plan.model.attributes(),
-            "vlfs_version": __version__,
+            **provenance(),
             "scenario": scenario.text,
         },
     )
