@@ -137,3 +137,37 @@ def test_the_printed_statistics_leave_out_the_ramp_and_the_file_says_how_it_was_
         assert abs(np.std(load.values / 1e6) - np.std(after)) > 0.002
         assert (data.attrs["dt_s"], data.attrs["ramp_s"]) == (0.05, 60.0)
         assert "numpy " in data.attrs["dependencies"] and "T" in data.attrs["created_utc"]
+
+
+PAPER = HERE.parent / "examples" / "paper.toml"
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ("binary", "not a text file in UTF-8 (byte 0 is 0xff)"),
+        (("builtin:paper-module", "nothere.nc"), "[hydro] file = 'nothere.nc': no such file"),
+        (("builtin:paper-module", "empty.nc"), "empty.nc: cannot be read as NetCDF"),
+        (("builtin:paper-module", "random.nc"), "random.nc: cannot be read as NetCDF"),
+        (('name = "M1"', 'name = "M1"\nbody = 3'), "[[module]] #1 (M1) body = 3 is not in"),
+        (
+            ("stiffness = [1e8, 1e12, 1e12]", "stiffness = [1e30, 1e12, 1e12]"),
+            "[[connector]] #1 (C1) stiffness [1e+30",
+        ),
+    ],
+    ids=["binary", "missing", "empty", "random", "body", "stiffness"],
+)
+def test_bad_inputs_are_one_line_messages_naming_file_key_and_what_is_wrong(
+    tmp_path, change, message
+):
+    scenario = tmp_path / "paper.toml"
+    (tmp_path / "empty.nc").write_bytes(b"")
+    (tmp_path / "random.nc").write_bytes(np.random.default_rng(7).bytes(2048))
+    if change == "binary":
+        scenario.write_bytes(b"\xff\xfe[hydro]\n")
+    else:
+        scenario.write_text(PAPER.read_text().replace(*change, 1))
+    done = run_cli("run", str(scenario), "-o", str(tmp_path / "out.nc"))
+    assert refused(done, message), done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out.nc").exists()

@@ -51,6 +51,7 @@ from .declarations import (
 from .engine import SCHEME_PARAMETERS, Scheme, scheme_from_name
 from .errors import InputError
 from .hydro import DOF_NAMES, HydroDB, read_hydro
+from .hydro.files import WAMIT_SUFFIXES
 from .hydro.statespace import DEFAULT_TOLERANCE
 from .impact_loads import SHAPES, Impact
 from .sea import FREQUENCY_CHOICES, WaveComponents, irregular_sea, regular_wave
@@ -59,6 +60,9 @@ from .structure import Connector, Module, Mooring, Structure
 #: ``[solver] radiation``: the exact (truncated) convolution or a state-space fit of it.
 RADIATION_CHOICES = ("convolution", "state-space")
 SPECTRA = ("jonswap", "pm", "regular")
+#: Largest ``k dt^2 / m`` of a spring on a module of mass ``m`` (kg): beyond it the
+#: iteration matrix ``M + beta dt^2 K`` holds ``M`` below double precision's reach.
+STIFFNESS_LIMIT = 1e12
 T = TypeVar("T")
 
 
@@ -549,15 +553,25 @@ class Scenario:
     text: str = dataclasses.field(repr=False)
     folder: Path
     source: str
+    lines: Mapping[tuple[str, int | None], Mapping[str | None, int]] = dataclasses.field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario:
         """Reads and checks the scenario file ``path``."""
         path = Path(path)
         try:
-            text = path.read_text()
+            content = path.read_bytes()
         except OSError as err:
             raise InputError(f"{path}: cannot be read: {err}") from None
+        try:
+            text = content.decode("utf-8")
+        except UnicodeDecodeError as err:
+            raise InputError(
+                f"{path}: not a text file in UTF-8 (byte {err.start} is "
+                f"{content[err.start]:#04x}); a scenario is a TOML text file"
+            ) from None
         return cls.from_text(text, folder=path.parent, source=str(path))
 
     @classmethod
@@ -610,9 +624,19 @@ class Scenario:
                 where = Where(source, f"[{name}]", table_lines(lines, name, None))
                 tables[attribute] = parse_table(table, raw.get(name, {}), where)
         title = raw.get("title", "")
-        scenario = cls(title=str(title), **tables, text=text, folder=Path(folder), source=source)
+        scenario = cls(
+            title=str(title), **tables, text=text, folder=Path(folder), source=source, lines=lines
+        )
         scenario._check_references(lines)
         return scenario
+
+    def where(self, table: str, index: int | None = None) -> Where:
+        """Where a table (an entry of an array of tables) of this scenario is, for messages."""
+        if index is None:
+            return Where(self.source, f"[{table}]", table_lines(self.lines, table, None))
+        attribute = {t.TABLE: a for a, t in TABLES}[table]
+        item = getattr(self, attribute)[index]
+        return self._where(self.source, self.lines, table, index, {"name": item.name})
 
     @staticmethod
     def _where(
@@ -664,6 +688,22 @@ class Scenario:
                 raise where("impact", k, impact).error(
                     None,
                     f"start + duration = {end} s is past the simulated {self.time.duration} s",
+                )
+        masses = {m.name: m.mass for m in self.modules}
+        springs: list[tuple[str, int, ConnectorTable | MooringTable, tuple[str, ...]]] = [
+            ("connector", k, c, c.between) for k, c in enumerate(self.connectors)
+        ]
+        springs += [("mooring", k, m, (m.module,)) for k, m in enumerate(self.moorings)]
+        for table, k, spring, ends in springs:
+            mass = min(masses[e] for e in ends)
+            ratio = max(spring.stiffness) * self.time.dt**2 / mass
+            if ratio > STIFFNESS_LIMIT:
+                raise where(table, k, spring).error(
+                    "stiffness",
+                    f"{list(spring.stiffness)} N/m: k dt^2 / m = {ratio:.1e} on the "
+                    f"{mass:.3g}-kg module it holds, above {STIFFNESS_LIMIT:.0e}, so the "
+                    "iteration matrix would lose the mass to round-off; a spring this stiff "
+                    "is rigid: give it a stiffness with k dt^2 / m of 1e6 or less",
                 )
         if self.solver.memory < self.time.dt:
             solver = Where(src, "[solver]", table_lines(lines, "solver", None))
@@ -738,9 +778,23 @@ class Scenario:
     # --- building the model --------------------------------------------------------------
 
     def hydro_path(self) -> str | Path:
-        """The database's path (relative paths from the scenario's folder), or a builtin name."""
+        """The database's path (relative paths from the scenario's folder), or a builtin
+        name; a path at which there is no database is an :class:`InputError` naming
+        ``[hydro] file`` and the path."""
         file = self.hydro.file
-        return file if file.startswith("builtin:") else self.folder / file
+        if file.startswith("builtin:"):
+            return file
+        path = self.folder / file
+        wamit = [path.with_suffix(s) for s in WAMIT_SUFFIXES] + [
+            Path(f"{path}{s}") for s in WAMIT_SUFFIXES
+        ]
+        if not path.exists() and not any(p.is_file() for p in wamit):
+            raise self.where("hydro").error(
+                "file",
+                f"= {file!r}: no such file or folder, {path.resolve()} (a relative path is "
+                "taken from the scenario file's folder)",
+            )
+        return path
 
     def load_hydro(self) -> HydroDB:
         """The ``[hydro]`` database (read again only when its file, options or
@@ -754,6 +808,12 @@ class Scenario:
         """The RMFC model on the ``[hydro]`` database; every ``[sea] heading``
         (and every spread direction's mean) must lie within the database's headings."""
         hydro = self.load_hydro() if hydro is None else hydro
+        bodies = len(hydro.body_names)
+        for k, m in enumerate(self.modules):
+            if m.body >= bodies:
+                raise self.where("module", k).error(
+                    "body", f"= {m.body} is not in the database, which has {bodies} body(ies)"
+                )
         for heading in self.headings:
             try:
                 hydro.heading_weights(heading)

@@ -20,7 +20,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import InputError
-from .database import DOF_NAMES, HydroDB
+from .database import DOF_NAMES, HydroDB, unreadable_netcdf
 from .retardation import added_mass_inf_from_ogilvie
 
 
@@ -142,8 +142,8 @@ def read_capytaine(
     try:
         with xr.open_dataset(path) as opened:
             data = opened.load()
-    except (OSError, ValueError) as err:
-        raise InputError(f"{path}: cannot be read as NetCDF: {err}") from None
+    except (OSError, ValueError, KeyError) as err:
+        raise unreadable_netcdf(path, err) from None
     needed = ("added_mass", "radiation_damping", "excitation_force", "hydrostatic_stiffness")
     missing = [name for name in needed if name not in data]
     if missing:

@@ -61,6 +61,14 @@ READABLE_FORMATS = (FORMAT_MARKER, *OLD_FORMATS)
 MATRICES = ("added_mass_inf", "hydrostatic_stiffness", "added_mass_zero", "mass_matrix")
 
 
+def unreadable_netcdf(path: str | Path, err: BaseException) -> InputError:
+    """The error for a file at ``path`` that xarray cannot open (``err``), in one line."""
+    message = (str(err).strip().splitlines() or [type(err).__name__])[0]
+    if "did not find a match" in message:
+        message = "it is neither NetCDF nor HDF5 (empty, truncated, or another kind of file)"
+    return InputError(f"{path}: cannot be read as NetCDF: {message}")
+
+
 class HydroDB:
     """Hydrodynamic database of ``n_bodies`` rigid bodies (6 DOF each).
 
@@ -490,8 +498,11 @@ class HydroDB:
         InputError
             When the file is not a vlfs database, or does not fit the layout.
         """
-        with xr.open_dataset(path, engine="h5netcdf") as opened:
-            data = opened.load()
+        try:
+            with xr.open_dataset(path, engine="h5netcdf") as opened:
+                data = opened.load()
+        except (OSError, ValueError, KeyError) as err:
+            raise unreadable_netcdf(path, err) from None
         marker = data.attrs.get("format")
         if marker not in READABLE_FORMATS:
             raise InputError(

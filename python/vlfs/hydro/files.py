@@ -11,7 +11,7 @@ import xarray as xr
 
 from ..errors import InputError
 from .capytaine_netcdf import read_capytaine
-from .database import READABLE_FORMATS, HydroDB
+from .database import READABLE_FORMATS, HydroDB, unreadable_netcdf
 
 BUILTIN = "builtin:paper-module"
 WAMIT_SUFFIXES = (".1", ".3", ".hst")
@@ -103,8 +103,11 @@ def read_hydro(path: str | Path, **options: Any) -> HydroDB:
     if path.suffix == ".nc":
         if not path.is_file():
             raise InputError(f"{path}: no such file")
-        with xr.open_dataset(path) as opened:
-            is_vlfs = opened.attrs.get("format") in READABLE_FORMATS
+        try:
+            with xr.open_dataset(path) as opened:
+                is_vlfs = opened.attrs.get("format") in READABLE_FORMATS
+        except (OSError, ValueError, KeyError) as err:
+            raise unreadable_netcdf(path, err) from None
         if is_vlfs:
             return _call(HydroDB.from_netcdf, path, "a vlfs", options)
         return _call(read_capytaine, path, "a Capytaine", options)
