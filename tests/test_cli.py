@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import stat
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -171,3 +173,37 @@ def test_bad_inputs_are_one_line_messages_naming_file_key_and_what_is_wrong(
     assert refused(done, message), done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out.nc").exists()
+
+
+def test_a_record_too_long_for_memory_is_refused_before_it_is_allocated(tmp_path):
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(PAPER.read_text().replace("duration = 100.0", "duration = 1e8"))
+    done = run_cli("run", str(scenario), "-o", str(tmp_path / "out.nc"))
+    assert refused(done, "[time] duration = 1e+08 s at dt = 0.05 s"), done.stderr
+    assert "GiB" in done.stderr and "vlfs montecarlo" in done.stderr
+
+
+def test_ctrl_c_is_one_line_and_exit_code_130(tmp_path):
+    scenario = tmp_path / "long.toml"
+    scenario.write_text(PAPER.read_text().replace("duration = 100.0", "duration = 3600.0"))
+    child = subprocess.Popen(
+        [sys.executable, "-c", CTRL_C_CHILD, str(scenario), str(tmp_path / "out.nc")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(8.0)  # well into the run
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "vlfs: interrupted" and "Traceback" not in err
+
+
+# A user's terminal delivers SIGINT as KeyboardInterrupt even when the test runner
+# was started with it ignored.
+CTRL_C_CHILD = """
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+from vlfs.cli import main
+sys.exit(main(["run", sys.argv[1], "-o", sys.argv[2]]))
+"""

@@ -326,3 +326,6 @@ def main(argv: list[str] | None = None) -> int:
     except VlfsError as err:
         print(f"vlfs: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("vlfs: interrupted", file=sys.stderr)
+        return 130

@@ -15,6 +15,9 @@ from .scenario import Scenario
 from .sea import WaveComponents
 from .structure import Structure
 
+#: Bytes of complex phases a chunk of the wave-force sum may hold at once.
+WAVE_CHUNK = 64 * 2**20
+
 
 def ramp_factor(t: np.ndarray, ramp: float) -> np.ndarray:
     """Cosine start-up ramp ``(1 - cos(pi t / ramp)) / 2`` for ``t < ramp``, then 1."""
@@ -84,8 +87,9 @@ class ScenarioModel:
         """Ramped excitation (n_t, n_free) in N and N m of ``waves`` at times ``t`` (s)."""
         phasors = self.structure.wave_phasors(waves)
         force = np.zeros((t.size, self.structure.n_dof))
-        for start in range(0, t.size, 4096):  # bounded memory for long records
-            chunk = t[start : start + 4096]
+        rows = max(1, min(4096, WAVE_CHUNK // (16 * waves.omega.size)))  # bounded memory
+        for start in range(0, t.size, rows):
+            chunk = t[start : start + rows]
             force[start : start + chunk.size] = (
                 np.exp(1j * np.outer(chunk, waves.omega)) @ phasors
             ).real

@@ -6,6 +6,7 @@ import numpy as np
 import xarray as xr
 
 from .hydro import DOF_NAMES
+from .memory_budget import require_memory
 from .provenance import provenance
 from .scenario import Scenario
 from .scenario_model import ScenarioModel, ramp_factor
@@ -51,7 +52,16 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
     heading = scenario.single_heading()
     model = ScenarioModel.of(scenario)
     structure = model.structure
-    dt, t = scenario.time.dt, scenario.time.samples()
+    dt, samples = scenario.time.dt, round(scenario.time.duration / scenario.time.dt) + 1
+    per_sample = 5 * structure.free.size + 2 * model.engine.n_outputs + structure.n_dof
+    require_memory(
+        8.0 * samples * (per_sample + 3 * len(scenario.impacts)),
+        f"{scenario.source}: [time] duration = {scenario.time.duration:g} s at dt = {dt:g} s "
+        f"({samples} samples of every state)",
+        "run vlfs montecarlo instead (statistics reduced as it steps, in flat memory), "
+        "or shorten the record",
+    )
+    t = scenario.time.samples()
 
     waves = scenario.waves() if waves is None else waves
     impacts = scenario.impact_loads()
