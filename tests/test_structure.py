@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 from pathlib import Path
 
@@ -142,3 +143,20 @@ def test_excitation_carries_the_phase_of_each_module_position():
     # Modules 12 m apart along the chain's 30 deg line are 10.39 m apart along x.
     ratio = force[:, 8] / force[:, 2]
     np.testing.assert_allclose(np.angle(ratio), np.angle(np.exp(-1j * k * 12 * np.cos(np.pi / 6))))
+
+
+def test_a_sea_is_warned_about_only_for_the_variance_the_database_leaves_out():
+    # The paper's JONSWAP has 25 of its 50 components above the database's 2.5
+    # rad/s, but only 0.07% of its variance: no warning (warnings are errors here).
+    paper = Scenario.from_toml(Path(__file__).parents[1] / "examples" / "paper.toml")
+    head_seas = paper.with_heading(0.0)
+    head_seas.structure().wave_phasors(head_seas.waves())
+    short = head_seas.with_keys(sea={"tp": 2.5})  # peak at 2.5 rad/s: half of it above
+    with pytest.warns(UserWarning) as caught:
+        short.structure().wave_phasors(short.waves())
+    (warning,) = caught
+    assert re.search(
+        r"\d+\.\d\d% of the sea's variance is in \d+ of its 50 components above the "
+        r"database's last frequency 2\.5 rad/s",
+        str(warning.message),
+    )

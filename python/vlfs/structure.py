@@ -105,6 +105,10 @@ class Mooring:
     damping: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
+#: Share of a sea's variance outside the database's frequencies that is warned about.
+OUTSIDE_WARNING = 1e-3
+
+
 class Structure:
     """Global matrices of the RMFC model built on a hydrodynamic database."""
 
@@ -277,12 +281,42 @@ class Structure:
 
     def wave_phasors(self, waves: WaveComponents) -> np.ndarray:
         """``a_j exp(i phi_j) X_j`` (n_c, 6N): each component's complex force amplitude
-        (N, N m), the phase referred to the global origin."""
+        (N, N m), the phase referred to the global origin.
+
+        Components above the database's last frequency get no excitation, those below
+        its first take the first's; when either holds more than ``OUTSIDE_WARNING``
+        of the sea's variance, a warning says how much."""
+        self._warn_outside(waves)
         phasors = np.empty((waves.omega.size, self.n_dof), dtype=complex)
         for heading in np.unique(waves.heading):
             pick = waves.heading == heading
             phasors[pick] = self.excitation(waves.omega[pick], float(heading))
         return phasors * waves.complex_amplitude()[:, None]
+
+    def _warn_outside(self, waves: WaveComponents) -> None:
+        known = self.hydro.omega
+        variance = waves.amplitude**2 / 2
+        total = variance.sum()
+        where = self.hydro.dataset.attrs.get("source") or "database"
+        for outside, text in (
+            (
+                waves.omega > known[-1],
+                f"above the database's last frequency {known[-1]:g} "
+                "rad/s, where they get no excitation",
+            ),
+            (
+                waves.omega < known[0],
+                f"below the database's first frequency {known[0]:g} "
+                "rad/s, where they take its excitation",
+            ),
+        ):
+            share = variance[outside].sum() / total if total > 0 else 0.0
+            if share > OUTSIDE_WARNING:
+                warnings.warn(
+                    f"{where}: {share:.2%} of the sea's variance is in {outside.sum()} of "
+                    f"its {waves.omega.size} components {text}",
+                    stacklevel=3,
+                )
 
     def excitation(self, omega: np.ndarray, heading: float) -> np.ndarray:
         """Wave excitation (n_w, 6N) per metre of amplitude at ``omega`` (rad/s), one

@@ -409,7 +409,7 @@ class HydroDB:
 
         Linear in real and imaginary parts over frequency and heading. Above the
         last frequency it is zero, below the first it keeps the first frequency's
-        value; both with a warning.
+        value (:meth:`vlfs.structure.Structure.wave_phasors` says when that matters).
 
         Parameters
         ----------
@@ -439,21 +439,7 @@ class HydroDB:
             out[:, i] = np.interp(omega, known, table[:, i].real) + 1j * np.interp(
                 omega, known, table[:, i].imag
             )
-        above, below = omega > known[-1], omega < known[0]
-        out[above] = 0.0
-        where = self.dataset.attrs.get("source") or "database"
-        if above.any():
-            warnings.warn(
-                f"{where}: {above.sum()} wave component(s) above the database's last "
-                f"frequency {known[-1]:g} rad/s get no excitation",
-                stacklevel=2,
-            )
-        if below.any():
-            warnings.warn(
-                f"{where}: {below.sum()} wave component(s) below the database's first "
-                f"frequency {known[0]:g} rad/s use its excitation",
-                stacklevel=2,
-            )
+        out[omega > known[-1]] = 0.0
         return out
 
     # --- files -----------------------------------------------------------------
