@@ -254,7 +254,14 @@ def test_montecarlo_and_extremes_from_the_command_line(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "most probable maximum" in printed and "8 seeds" in printed
     assert list((tmp_path / "x").glob("extremes_AB_y_waves_heading_0.png"))
+    assert "wrote " in printed and "extremes_AB_y_waves_heading_0.png" in printed
     assert main(["extremes", str(out), "--connector", "ZZ"]) == 2
+    for records in ("0", "-3"):  # NaN with exit code 0 before
+        assert main(["extremes", str(out), "--connector", "AB", "--records", records]) == 2
+        assert "--records must be at least 1 record" in capsys.readouterr().err
+    gev = ["extremes", str(out), "--connector", "AB", "--law", "gev", "--resamples", "50"]
+    assert main([*gev, "-o", str(tmp_path / "x")]) == 0
+    assert "(50 bootstrap refits)" in capsys.readouterr().out
 
 
 def test_a_scenario_without_impacts_gives_seed_connector_direction_arrays(scenario):

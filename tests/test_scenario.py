@@ -179,10 +179,91 @@ def test_changed_keys_are_checked_as_a_file_and_written_back():
 
 @pytest.mark.filterwarnings("ignore:.*lowest frequencies with NaN coefficients:UserWarning")
 def test_output_every_keeps_every_kth_sample_of_the_same_run():
-    every = parse(TEXT).with_keys(time={"duration": 20.0, "output_every": 4})
+    every = parse(TEXT).with_keys(time={"duration": 80.0, "output_every": 4})
     full = simulate(every.with_keys(time={"output_every": None}))
     kept = simulate(every)
-    assert kept.time.size == 101 and full.time.size == 401
+    assert kept.time.size == 401 and full.time.size == 1601
     assert np.array_equal(kept.connector_force.values, full.connector_force.values[::4])
     with pytest.raises(InputError, match=re.escape("[time] output_every must be an integer >= 1")):
         every.with_keys(time={"output_every": 0})
+
+
+JONSWAP = (
+    'spectrum = "jonswap"\nhs = 2.0\ntp = 8.0\nomega_min = 0.2\nomega_max = 3.0\ncomponents = 20'
+)
+IRREGULAR = TEXT.replace('spectrum = "regular"\namplitude = 1.0\nomega = 1.0', JONSWAP)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (TEXT.replace("ramp = 60.0", "ramp = 400.0"), "[time] ramp (400.0 s) must be shorter"),
+        (
+            TEXT.replace('spectrum = "regular"', JONSWAP),
+            "[sea] amplitude applies to spectrum = 'regular' (not to 'jonswap')",
+        ),
+        (
+            IRREGULAR.replace('"jonswap"', '"pm"') + "",
+            None,
+        ),
+        (
+            IRREGULAR.replace('"jonswap"', '"pm"').replace("tp = 8.0", "tp = 8.0\ngamma = 2.0"),
+            "[sea] gamma applies to spectrum = 'jonswap' (not to 'pm')",
+        ),
+        (
+            IRREGULAR.replace("tp = 8.0", "tp = 0.01"),
+            "holds 0.0% of the variance of the jonswap spectrum of tp = 0.01 s",
+        ),
+        (
+            TEXT
+            + '\n[[impact]]\nmodule = "A"\nposition = [0.0, 5.0, 0.0]\nforce = [0.0, 1e6, 0.0]\n'
+            "start = 100.0\nduration = 3.0\nseries = [[0.0, 1.0], [3.0, 0.0]]\n",
+            '[[impact]] #1 series applies to shape = "series" (not to "rectangular")',
+        ),
+        (TEXT.replace("heading = 0.0", "heading = [0.0, 360.0]"), "must not repeat a heading"),
+    ],
+    ids=["ramp", "amplitude", "pm", "gamma", "range", "series", "heading"],
+)
+def test_set_ups_that_mean_nothing_are_refused(text, message):
+    if message is None:
+        assert parse(text).sea.spectrum == "pm"  # the base of the next case is sound
+        return
+    with pytest.raises(InputError, match=re.escape(message)):
+        parse(text)
+
+
+def test_a_heading_is_taken_modulo_360_and_named_so():
+    assert parse(TEXT.replace("heading = 0.0", "heading = [400.0, -90.0]")).headings == [
+        40.0,
+        270.0,
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (
+            TEXT.replace("dt = 0.05", "dt = 0.5"),
+            "[time] dt = 0.5 s gives 12.6 steps per period of the sea (6.28319 s)",
+        ),
+        (
+            IRREGULAR.replace("tp = 8.0", "tp = 3.0"),
+            "holds 83.1% of the variance of the jonswap spectrum of tp = 3 s",
+        ),
+        (
+            TEXT.replace("dt = 0.05", "dt = 0.25")
+            + '\n[[impact]]\nmodule = "A"\nposition = [0.0, 5.0, 0.0]\nforce = [0.0, 1e6, 0.0]\n'
+            "start = 100.1\nduration = 1.0\n",
+            "[[impact]] #1 duration = 1 s is 4.0 steps of [time] dt = 0.25 s; sampled so, its "
+            "impulse is 1e+06 N s against 1e+06 N s",
+        ),
+        (
+            TEXT.replace("position = [5.196152, 3.000000, 1.0]", "position = [1005.2, 3.0, 1.0]"),
+            "[[connector]] #1 (AB) position [1005.2, 3.0, 1.0] is ",  # from A and from B
+        ),
+    ],
+    ids=["dt-sea", "range", "dt-impact", "far"],
+)
+def test_set_ups_that_are_poor_are_warned_about_naming_the_key(text, message):
+    with pytest.warns(UserWarning, match=re.escape(message)):
+        parse(text)

@@ -151,7 +151,7 @@ def test_a_sea_is_warned_about_only_for_the_variance_the_database_leaves_out():
     paper = Scenario.from_toml(Path(__file__).parents[1] / "examples" / "paper.toml")
     head_seas = paper.with_heading(0.0)
     head_seas.structure().wave_phasors(head_seas.waves())
-    short = head_seas.with_keys(sea={"tp": 2.5})  # peak at 2.5 rad/s: half of it above
+    short = head_seas.with_keys(sea={"tp": 3.0})  # peak at 2.1 rad/s: much of it above
     with pytest.warns(UserWarning) as caught:
         short.structure().wave_phasors(short.waves())
     (warning,) = caught
@@ -160,3 +160,39 @@ def test_a_sea_is_warned_about_only_for_the_variance_the_database_leaves_out():
         r"database's last frequency 2\.5 rad/s",
         str(warning.message),
     )
+
+
+PAPER = Path(__file__).parents[1] / "examples" / "paper.toml"
+
+
+def test_the_restoring_takes_the_modules_own_weight_in_place_of_the_databases():
+    # The shipped database holds the weight terms of m = 2.975e8 kg at z_G = 2.04 m
+    # and records them in its mass matrix: a module's own mass and centre of
+    # gravity replace them (C44 = C55 change by -m g dz), the buoyancy part stays.
+    paper = Scenario.from_toml(PAPER).with_keys(connector=[])  # C of the modules alone
+    base = paper.structure()
+    assert base.database_mass(0)[0] == 2.975e8
+    assert np.allclose(base.database_mass(0)[1], [0.0, 0.0, 2.04], atol=1e-12)
+    modules = [dict(m.__dict__) for m in paper.modules]
+    for m in modules:
+        m["center_of_gravity"] = [0.0, 0.0, 3.04]
+        m["radii_of_gyration"] = list(m["radii_of_gyration"])
+        m["position"] = list(m["position"])
+        del m["inertia"]
+    raised = paper.with_keys(module=modules).structure()
+    change = raised.restoring() - base.restoring()
+    expected = -2.975e8 * base.hydro.g * 1.0
+    for k in range(5):
+        assert change[6 * k + 3, 6 * k + 3] == pytest.approx(expected, rel=1e-12)
+        assert change[6 * k + 4, 6 * k + 4] == pytest.approx(expected, rel=1e-12)
+    change[[6 * k + d for k in range(5) for d in (3, 4)], :] = 0.0
+    assert np.all(change == 0.0)
+
+
+def test_a_statically_unstable_module_is_an_error_naming_it():
+    text = PAPER.read_text().replace(
+        "center_of_gravity = [0.0, 0.0, 2.04]", "center_of_gravity = [0.0, 0.0, 200.0]"
+    )
+    scenario = Scenario.from_text(text, folder=PAPER.parent, source="paper.toml")
+    with pytest.raises(InputError, match=r"statically unstable in roll, most of all module 'M\d'"):
+        scenario.structure()

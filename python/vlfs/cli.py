@@ -106,8 +106,14 @@ def _read(path: Path, what: str) -> xr.Dataset:
 
 
 def _extremes(args: argparse.Namespace) -> int:
+    from tqdm.auto import tqdm
+
     from .extremes import fit_maxima, plot_fit, return_level_interval
 
+    if not args.records >= 1:
+        raise VlfsError(f"--records must be at least 1 record, got {args.records:g}")
+    if args.resamples < 10:
+        raise VlfsError(f"--resamples must be at least 10, got {args.resamples}")
     folder = check_folder_target(args.output)
     data = _read(args.campaign, "campaign")
     if "max" not in data or "seed" not in data.dims:
@@ -123,31 +129,37 @@ def _extremes(args: argparse.Namespace) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     print(
         f"{args.law} fit of per-seed maxima (MN), {args.connector} {args.direction}, "
-        f"return level of {args.records:g} records with a 90% interval"
+        f"return level of {args.records:g} records with a 90% interval "
+        f"({args.resamples} bootstrap refits)"
     )
-    for heading in data.heading.values if "heading" in data.dims else [None]:
-        for case in data.case.values:
-            peak = data["max"].sel(case=case, connector=args.connector, direction=args.direction)
-            if heading is not None:
-                peak = peak.sel(heading=heading)
-            maxima = peak.values / 1e6
-            fit = fit_maxima(maxima, args.law)
-            level, low, high = return_level_interval(maxima, args.records, args.law)
-            label = f"heading {heading:g} deg, {case}" if heading is not None else str(case)
-            print(
-                f"  {label}: {maxima.size} seeds, most probable maximum "
-                f"{fit.most_probable_maximum():.2f}, "
-                f"return level {level:.2f} ({low:.2f}-{high:.2f})"
-            )
-            stem = f"extremes_{args.connector}_{args.direction}_{case.replace('+', '_')}"
-            if heading is not None:
-                stem += f"_heading_{heading:g}"
-            plot_fit(
-                maxima,
-                fit,
-                folder / f"{stem}.png",
-                label=f"max {args.connector} {args.direction} (MN)",
-            )
+    headings = data.heading.values if "heading" in data.dims else [None]
+    cases = [(h, c) for h in headings for c in data.case.values]
+    for heading, case in tqdm(cases, desc="fits", unit="case", disable=None, leave=False):
+        peak = data["max"].sel(case=case, connector=args.connector, direction=args.direction)
+        if heading is not None:
+            peak = peak.sel(heading=heading)
+        maxima = peak.values / 1e6
+        fit = fit_maxima(maxima, args.law)
+        level, low, high = return_level_interval(
+            maxima, args.records, args.law, resamples=args.resamples
+        )
+        label = f"heading {heading:g} deg, {case}" if heading is not None else str(case)
+        print(
+            f"  {label}: {maxima.size} seeds, most probable maximum "
+            f"{fit.most_probable_maximum():.2f}, "
+            f"return level {level:.2f} ({low:.2f}-{high:.2f})"
+        )
+        stem = f"extremes_{args.connector}_{args.direction}_{case.replace('+', '_')}"
+        if heading is not None:
+            stem += f"_heading_{heading:g}"
+        figure = plot_fit(
+            maxima,
+            fit,
+            folder / f"{stem}.png",
+            label=f"max {args.connector} {args.direction} (MN)",
+            title=f"{args.connector} {args.direction}, {label}: {args.law} fit",
+        )
+        print(f"  wrote {figure}")
     return 0
 
 
@@ -258,14 +270,27 @@ def parser() -> argparse.ArgumentParser:
 
     extremes = commands.add_parser("extremes", help="extreme-value fit of a campaign's maxima")
     extremes.add_argument("campaign", type=Path, help="a vlfs montecarlo NetCDF file")
-    extremes.add_argument("--connector", required=True)
-    extremes.add_argument("--direction", default="x", choices=["x", "y", "z"])
-    extremes.add_argument("--law", default="gumbel", choices=["gumbel", "gev"])
+    extremes.add_argument("--connector", required=True, help="the connector's name")
     extremes.add_argument(
-        "--records", type=float, default=100.0, help="return period, in records (storms)"
+        "--direction", default="x", choices=["x", "y", "z"], help="load direction (default: x)"
     )
     extremes.add_argument(
-        "-o", "--output", type=Path, default=Path("."), help="folder for the plots"
+        "--law", default="gumbel", choices=["gumbel", "gev"], help="law fitted (default: gumbel)"
+    )
+    extremes.add_argument(
+        "--records",
+        type=float,
+        default=100.0,
+        help="return period, in records (storms), >= 1 (default: 100)",
+    )
+    extremes.add_argument(
+        "--resamples",
+        type=int,
+        default=500,
+        help="bootstrap refits for the return level's interval (default: 500)",
+    )
+    extremes.add_argument(
+        "-o", "--output", type=Path, default=Path("."), help="folder for the plots (default: .)"
     )
     extremes.set_defaults(handler=_extremes)
 

@@ -196,19 +196,20 @@ class Table:
 
 @dataclass(frozen=True)
 class Headings:
-    """A number or a non-empty list of distinct numbers (deg), as a tuple of floats."""
+    """A number or a non-empty list of numbers (deg), as a tuple of floats in [0, 360)
+    (a heading of 400 is 40), none repeated."""
 
     def check(self, where: Where, key: str, value: Any) -> tuple[float, ...]:
         values = value if isinstance(value, list) else [value]
         if not values:
             raise where.error(key, "must be a number or a non-empty list of numbers")
-        headings = tuple(Number().check(where, key, v) for v in values)
+        headings = tuple(Number().check(where, key, v) % 360.0 for v in values)
         if len(set(headings)) != len(headings):
-            raise where.error(key, f"must not repeat a heading, got {value!r}")
+            raise where.error(key, f"must not repeat a heading (modulo 360), got {value!r}")
         return headings
 
     def describe(self) -> str:
-        return "number or list of numbers"
+        return "number or list of numbers (taken modulo 360)"
 
 
 @dataclass(frozen=True)

@@ -18,13 +18,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 import sys
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import tomli_w
+from scipy.integrate import trapezoid
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -54,12 +56,25 @@ from .hydro import DOF_NAMES, HydroDB, read_hydro
 from .hydro.files import WAMIT_SUFFIXES
 from .hydro.statespace import DEFAULT_TOLERANCE
 from .impact_loads import SHAPES, Impact
-from .sea import FREQUENCY_CHOICES, WaveComponents, irregular_sea, regular_wave
+from .sea import (
+    FREQUENCY_CHOICES,
+    WaveComponents,
+    irregular_sea,
+    jonswap,
+    pierson_moskowitz,
+    regular_wave,
+)
 from .structure import Connector, Module, Mooring, Structure
 
 #: ``[solver] radiation``: the exact (truncated) convolution or a state-space fit of it.
 RADIATION_CHOICES = ("convolution", "state-space")
 SPECTRA = ("jonswap", "pm", "regular")
+#: Fewer steps than these per (peak) period of the sea, or over an impact, are warned about.
+STEPS_PER_PERIOD = 20
+STEPS_PER_IMPACT = 10
+#: A point farther than this many times its module's largest radius of gyration from
+#: the module's position is warned about.
+FAR_POINT = 5.0
 #: Largest ``k dt^2 / m`` of a spring on a module of mass ``m`` (kg): beyond it the
 #: iteration matrix ``M + beta dt^2 K`` holds ``M`` below double precision's reach.
 STIFFNESS_LIMIT = 1e12
@@ -261,7 +276,12 @@ class SeaTable(Declaration):
         default=None,
         default_text="required for jonswap and pm",
     )
-    gamma: float = key(Number(positive=True), "JONSWAP peak-enhancement factor", default=3.3)
+    gamma: float | None = key(
+        Number(positive=True),
+        "JONSWAP peak-enhancement factor (jonswap)",
+        default=None,
+        default_text="`3.3` with jonswap",
+    )
     omega_min: float | None = key(
         Number(positive=True),
         "lowest frequency of the components (jonswap, pm)",
@@ -284,19 +304,20 @@ class SeaTable(Declaration):
     )
     seed: int = key(
         Integer(0),
-        "seed of the random phases (and frequencies); campaign seed i draws from "
-        "`SeedSequence(entropy=seed, spawn_key=(i,))`",
+        "seed of the random phases and frequencies (jonswap, pm); campaign seed i draws "
+        "from `SeedSequence(entropy=seed, spawn_key=(i,))`",
         default=0,
     )
-    frequencies: str = key(
+    frequencies: str | None = key(
         Text(FREQUENCY_CHOICES),
         "how components are placed: one at random in each of equal bins, at the bin "
-        "centres, or in bins of equal energy",
-        default="random",
+        "centres, or in bins of equal energy (jonswap, pm)",
+        default=None,
+        default_text='`"random"` with jonswap and pm',
     )
     spreading: float | None = key(
         Number(positive=True),
-        "the `s` of a cos-2s short-crested sea (each component its own direction)",
+        "the `s` of a cos-2s short-crested sea, each component its own direction (jonswap, pm)",
         default=None,
         default_text="long-crested",
     )
@@ -324,8 +345,12 @@ class SeaTable(Declaration):
         unit="s",
         default=None,
     )
-    phase: float = key(
-        Number(), "phase of the regular wave at the origin at t = 0", unit="rad", default=0.0
+    phase: float | None = key(
+        Number(),
+        "phase of the regular wave at the origin at t = 0 (regular)",
+        unit="rad",
+        default=None,
+        default_text="`0` with regular",
     )
 
     def validate(self, where: Where) -> None:
@@ -336,13 +361,31 @@ class SeaTable(Declaration):
                 raise where.error(
                     None, "regular waves need one of amplitude/height and one of omega/period"
                 )
-            return
-        for name in ("hs", "tp", "omega_min", "omega_max", "components"):
-            if getattr(self, name) is None:
-                raise where.error(None, f"{self.spectrum} needs {name!r}")
-        assert self.omega_max is not None and self.omega_min is not None
-        if self.omega_max <= self.omega_min:
-            raise where.error(None, "omega_max must exceed omega_min")
+        else:
+            for name in ("hs", "tp", "omega_min", "omega_max", "components"):
+                if getattr(self, name) is None:
+                    raise where.error(None, f"{self.spectrum} needs {name!r}")
+            assert self.omega_max is not None and self.omega_min is not None
+            if self.omega_max <= self.omega_min:
+                raise where.error(None, "omega_max must exceed omega_min")
+        for name, spectra in SEA_KEYS.items():
+            if getattr(self, name) is not None and self.spectrum not in spectra:
+                raise where.error(
+                    name,
+                    f"applies to spectrum = {' or '.join(map(repr, spectra))} "
+                    f"(not to {self.spectrum!r})",
+                )
+
+
+#: The ``[sea]`` keys that apply to some spectra only, and those spectra.
+SEA_KEYS: dict[str, tuple[str, ...]] = {
+    **dict.fromkeys(
+        ("hs", "tp", "omega_min", "omega_max", "components", "frequencies", "spreading"),
+        ("jonswap", "pm"),
+    ),
+    "gamma": ("jonswap",),
+    **dict.fromkeys(("amplitude", "height", "omega", "period", "phase"), ("regular",)),
+}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -380,6 +423,8 @@ class ImpactTable(Declaration):
     def validate(self, where: Where) -> None:
         if self.shape == "series" and self.series is None:
             raise where.error(None, "shape = \"series\" needs 'series'")
+        if self.shape != "series" and self.series is not None:
+            raise where.error("series", f'applies to shape = "series" (not to "{self.shape}")')
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -682,6 +727,12 @@ class Scenario:
             raise time.error(
                 "dt", f"({self.time.dt}) must be smaller than duration ({self.time.duration})"
             )
+        if self.time.ramp >= self.time.duration:
+            raise time.error(
+                "ramp",
+                f"({self.time.ramp} s) must be shorter than duration ({self.time.duration} s): "
+                "the waves would never reach their full height",
+            )
         for k, impact in enumerate(self.impacts):
             end = impact.start + impact.duration
             if end > self.time.duration:
@@ -711,6 +762,89 @@ class Scenario:
                 "memory",
                 f"({self.solver.memory} s) must be at least [time] dt ({self.time.dt} s)",
             )
+        self._check_spectrum_range(Where(src, "[sea]", table_lines(lines, "sea", None)))
+        self._warn_coarse_steps(time, where)
+        self._warn_far_points(where)
+
+    def _check_spectrum_range(self, sea: Where) -> None:
+        """Refuses an irregular sea whose frequency range holds under half of its
+        spectrum's variance, and warns when it leaves out more than 5%."""
+        s = self.sea
+        if s.spectrum == "regular":
+            return
+        assert s.hs is not None and s.tp is not None
+        assert s.omega_min is not None and s.omega_max is not None
+        fine = np.geomspace(1e-3, 50.0 * 2 * np.pi / s.tp, 20001)
+        density = (
+            jonswap(fine, s.hs, s.tp, 3.3 if s.gamma is None else s.gamma)
+            if s.spectrum == "jonswap"
+            else pierson_moskowitz(fine, s.hs, s.tp)
+        )
+        inside = (fine >= s.omega_min) & (fine <= s.omega_max)
+        share = trapezoid(np.where(inside, density, 0.0), fine) / trapezoid(density, fine)
+        text = (
+            f"omega_min .. omega_max = {s.omega_min:g} .. {s.omega_max:g} rad/s holds "
+            f"{share:.1%} of the variance of the {s.spectrum} spectrum of tp = {s.tp:g} s "
+            f"(peak at {2 * np.pi / s.tp:.3g} rad/s)"
+        )
+        if share < 0.5:
+            raise sea.error(None, f"{text}: widen the range or check tp")
+        if share < 0.95:
+            warnings.warn(f"{sea.at()} {text}; the sea is that much weaker", stacklevel=4)
+
+    def _warn_coarse_steps(self, time: Where, where: Callable[..., Where]) -> None:
+        """Warns when ``dt`` resolves the sea's period or an impact's duration poorly."""
+        dt, s = self.time.dt, self.sea
+        period = s.tp if s.spectrum != "regular" else s.period or 2 * np.pi / (s.omega or 1.0)
+        if period is not None and period / dt < STEPS_PER_PERIOD:
+            warnings.warn(
+                f"{time.at('dt')} = {dt:g} s gives {period / dt:.1f} steps per "
+                f"{'peak ' if s.spectrum != 'regular' else ''}period of the sea ({period:g} s); "
+                f"{STEPS_PER_PERIOD} or more resolve the waves",
+                stacklevel=4,
+            )
+        for k, impact in enumerate(self.impacts):
+            steps = impact.duration / dt
+            if steps < STEPS_PER_IMPACT:
+                load = self.impact_loads()[k]
+                t = np.arange(round(self.time.duration / dt) + 1) * dt
+                sampled = load.factor(t).sum() * dt * float(np.linalg.norm(impact.force))
+                fine = np.linspace(impact.start, impact.start + impact.duration, 10001)
+                exact = trapezoid(load.factor(fine), fine) * float(np.linalg.norm(impact.force))
+                warnings.warn(
+                    f"{where('impact', k, impact).at('duration')} = {impact.duration:g} s is "
+                    f"{steps:.1f} steps of [time] dt = {dt:g} s; sampled so, its impulse is "
+                    f"{sampled:.3g} N s against {exact:.3g} N s: {STEPS_PER_IMPACT} or more "
+                    "steps resolve it",
+                    stacklevel=4,
+                )
+
+    def _warn_far_points(self, where: Callable[..., Where]) -> None:
+        """Warns about connector, mooring and impact points far from their modules
+        (farther than ``FAR_POINT`` times a module's largest radius of gyration)."""
+        modules = {m.name: m for m in self.modules}
+
+        def size(m: ModuleTable) -> float:
+            inertia = np.diag(m.inertia_matrix())
+            return float(np.sqrt(inertia.max() / m.mass))
+
+        placed: list[tuple[str, int, Any, tuple[str, ...]]] = [
+            ("connector", k, c, c.between) for k, c in enumerate(self.connectors)
+        ]
+        placed += [("mooring", k, m, (m.module,)) for k, m in enumerate(self.moorings)]
+        placed += [("impact", k, i, (i.module,)) for k, i in enumerate(self.impacts)]
+        for table, k, item, ends in placed:
+            for end in ends:
+                module = modules[end]
+                distance = float(np.linalg.norm(np.subtract(item.position, module.position)))
+                if distance > FAR_POINT * size(module):
+                    warnings.warn(
+                        f"{where(table, k, item).at('position')} {list(item.position)} is "
+                        f"{distance:.3g} m from module {end!r} (at {list(module.position)}), "
+                        f"more than {FAR_POINT:g} times its largest radius of gyration "
+                        f"({size(module):.3g} m): is the point global, and on the module?",
+                        stacklevel=4,
+                    )
 
     # --- variants ------------------------------------------------------------------------
 
@@ -852,7 +986,7 @@ class Scenario:
             )
             for k, m in enumerate(self.moorings)
         ]
-        return Structure(
+        structure = Structure(
             hydro,
             modules,
             connectors,
@@ -862,6 +996,18 @@ class Scenario:
             remove_spikes=self.hydro.remove_spikes,
             fold_memory_tail=self.solver.fold_memory_tail,
         )
+        unstable = structure.static_instability()
+        if unstable is not None:
+            k, dof, restoring = unstable
+            module = self.modules[k]
+            raise self.where("module", k).error(
+                "center_of_gravity",
+                f"{list(module.center_of_gravity)} m: the structure is statically unstable in "
+                f"{DOF_NAMES[dof]}, most of all module {module.name!r} (restoring "
+                f"{restoring:.3g} N m/rad); with its centre of gravity this high, the weight "
+                "overturns it: lower the centre of gravity or check the database's hydrostatics",
+            )
+        return structure
 
     def waves(self, seed: int | np.random.SeedSequence | None = None) -> WaveComponents:
         """The sea's components for the scenario's single heading; ``seed``
@@ -870,7 +1016,7 @@ class Scenario:
         if sea.spectrum == "regular":
             amplitude = sea.amplitude if sea.amplitude is not None else _given(sea.height) / 2
             omega = sea.omega if sea.omega is not None else 2 * np.pi / _given(sea.period)
-            return regular_wave(amplitude, omega, heading, sea.phase)
+            return regular_wave(amplitude, omega, heading, sea.phase or 0.0)
         return irregular_sea(
             sea.spectrum,
             _given(sea.hs),
@@ -880,8 +1026,8 @@ class Scenario:
             omega_max=_given(sea.omega_max),
             components=_given(sea.components),
             seed=sea.seed if seed is None else seed,
-            gamma=sea.gamma,
-            frequencies=sea.frequencies,
+            gamma=3.3 if sea.gamma is None else sea.gamma,
+            frequencies=sea.frequencies or "random",
             spreading=sea.spreading,
         )
 

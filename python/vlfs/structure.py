@@ -109,6 +109,12 @@ class Mooring:
 OUTSIDE_WARNING = 1e-3
 
 
+def same_mass(recorded: tuple[float, np.ndarray], given: tuple[float, np.ndarray]) -> bool:
+    """Whether a mass (kg) and centre of gravity (m) are the recorded ones, to round-off."""
+    (m_db, cog_db), (m, cog) = recorded, given
+    return abs(m - m_db) <= 1e-12 * m_db and bool(np.all(np.abs(cog - cog_db) <= 1e-9))
+
+
 class Structure:
     """Global matrices of the RMFC model built on a hydrodynamic database."""
 
@@ -214,19 +220,69 @@ class Structure:
         return fold_tail(kernel, dt)
 
     def restoring(self) -> np.ndarray:
-        """Hydrostatics (plus the weight's terms where the database leaves them
-        out), connectors and moorings: the stiffness ``C`` (6N x 6N)."""
+        """Hydrostatics, the modules' weight, connectors and moorings: the stiffness
+        ``C`` (6N x 6N).
+
+        The restoring of a module is the database's buoyancy part plus the weight
+        part of the module's own mass and centre of gravity: where the database
+        leaves the weight out, its terms are added; where it holds them for the
+        mass properties it records (its mass matrix), those terms are replaced by
+        the module's; where it holds them and records nothing, it is taken as it is
+        (:meth:`database_mass` says which)."""
         c = self._hydro_blocks(self.hydro["hydrostatic_stiffness"])
-        if not self.gravity_in_stiffness:
-            for k, module in enumerate(self.modules):
-                cog = (
-                    np.asarray(module.center_of_gravity)
-                    - self.hydro["reference_point"][module.body]
-                )
-                c[6 * k : 6 * k + 6, 6 * k : 6 * k + 6] += gravity_stiffness(
-                    module.mass, cog, self.hydro.g
-                )
+        for k, module in enumerate(self.modules):
+            cog = self._center_of_gravity(module)
+            own = gravity_stiffness(module.mass, cog, self.hydro.g)
+            block = c[6 * k : 6 * k + 6, 6 * k : 6 * k + 6]
+            if not self.gravity_in_stiffness:
+                block += own
+                continue
+            recorded = self.database_mass(module.body)
+            if recorded is not None and not same_mass(recorded, (module.mass, cog)):
+                block += own - gravity_stiffness(*recorded, self.hydro.g)
         return c + self._link_matrix("stiffness")
+
+    def _center_of_gravity(self, module: Module) -> np.ndarray:
+        """A module's centre of gravity from its reference point (m)."""
+        return np.asarray(module.center_of_gravity) - self.hydro["reference_point"][module.body]
+
+    def database_mass(self, body: int) -> tuple[float, np.ndarray] | None:
+        """The mass (kg) and centre of gravity from the reference point (m) that the
+        database's mass matrix records for ``body``, or ``None`` without one."""
+        if "mass_matrix" not in self.hydro.dataset:
+            return None
+        block = self.hydro["mass_matrix"][6 * body : 6 * body + 6, 6 * body : 6 * body + 6]
+        mass = float(block[0, 0])
+        if not mass > 0:
+            return None
+        s = -block[:3, 3:] / mass  # the mass matrix's -m [r_G]x
+        return mass, np.array([s[2, 1], s[0, 2], s[1, 0]])
+
+    def static_instability(self) -> tuple[int, int, float] | None:
+        """The first statically unstable mode, as (module, DOF, restoring): a module
+        whose own roll or pitch restoring (hydrostatics and weight) is negative and
+        that no connector or mooring holds, or, for the whole structure, the module
+        and DOF that carry most of a mode of negative restoring (the symmetric part
+        of ``C`` on the free DOFs, below -1e-9 of its largest entry); ``None`` when
+        the structure is stable."""
+        held = {m for link in self.connectors for m in link.modules}
+        held |= {m.module for m in self.moorings}
+        c = self.restoring()
+        for k, module in enumerate(self.modules):
+            for dof in (3, 4):
+                own = (
+                    c[6 * k + dof, 6 * k + dof]
+                    - self._link_matrix("stiffness")[6 * k + dof, 6 * k + dof]
+                )
+                if own < 0 and k not in held and dof not in module.fixed:
+                    return k, dof, float(own)
+        free = self.free
+        symmetric = 0.5 * (c + c.T)[np.ix_(free, free)]
+        values, vectors = np.linalg.eigh(symmetric)
+        if values[0] < -1e-9 * np.max(np.abs(symmetric)):
+            worst = free[int(np.argmax(np.abs(vectors[:, 0])))]
+            return int(worst // 6), int(worst % 6), float(values[0])
+        return None
 
     def damping(self) -> np.ndarray:
         """Linear damping of connectors and moorings (6N x 6N)."""
