@@ -58,9 +58,19 @@ def test_run_writes_results_table_and_figures(chain, tmp_path, capsys):
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")
-def test_rao_prints_a_table(chain, capsys):
-    assert main(["rao", str(chain), "--count", "3"]) == 0
-    assert "heading 0 deg" in capsys.readouterr().out
+def test_rao_prints_a_table_and_writes_magnitude_and_phase(chain, tmp_path, capsys):
+    out = tmp_path / "rao.nc"
+    assert main(["rao", str(chain), "--count", "3", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "heading 0 deg" in printed and "phase (deg" in printed
+    with xr.open_dataset(out, engine="h5netcdf") as data:
+        magnitude, phase = data.connector_force_magnitude, data.connector_force_phase
+        assert magnitude.dims == ("heading", "omega", "connector", "direction")
+        assert magnitude.attrs["units"] == "N/m" and phase.attrs["units"] == "rad"
+        row = next(r for r in printed.splitlines() if r.strip().startswith("0.200"))
+        cells = row.split()[1:]
+        assert float(cells[0]) == pytest.approx(float(magnitude[0, 0, 0, 0]) / 1e6, abs=1e-3)
+        assert float(cells[1]) == pytest.approx(np.degrees(float(phase[0, 0, 0, 0])), abs=0.1)
 
 
 def test_bad_scenario_fails_cleanly_and_leaves_no_file(chain, tmp_path, capsys):

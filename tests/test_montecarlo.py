@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from filelock import FileLock
 from vlfs.errors import InputError
 from vlfs.montecarlo import montecarlo, seed_sequence
 from vlfs.scenario import Scenario
@@ -149,7 +150,10 @@ def test_killed_campaign_resumes_to_the_same_results(tmp_path):
     finished = len(list(store.rglob("*.nc")))
     assert 2 <= finished < 12, "the run was not killed midway"
     assert not out.exists()
-    subprocess.run(command, check=True, capture_output=True)
+    resumed_run = subprocess.run(command, check=True, capture_output=True, text=True)
+    assert f"heading 0 deg: resumed from {store / 'heading_0'}, {finished} of 12 seeds" in (
+        resumed_run.stdout
+    )
     uninterrupted = tmp_path / "clean.nc"
     subprocess.run(
         command[:-4] + ["-o", str(uninterrupted), "--store", str(tmp_path / "clean")],
@@ -342,3 +346,32 @@ def test_a_chunk_whose_numbers_were_changed_is_refused_naming_it(scenario, tmp_p
         InputError, match=f"corrupt checkpoint {re.escape(str(chunk))}: its results"
     ):
         montecarlo(scenario.without_impacts(), 2, batch=1, store=store, progress=False)
+
+
+def test_a_second_campaign_on_a_store_in_use_waits_and_takes_the_first_ones_chunks(tmp_path):
+    # The test holds the lock as a first campaign would while it runs; the second
+    # says it waits, and once the lock is free takes the chunks already there.
+    path = irregular_chain(tmp_path)
+    store = tmp_path / "store"
+
+    def command(out: str) -> list[str]:
+        return [sys.executable, "-m", "vlfs", "montecarlo", str(path), "--seeds", "4"] + [
+            "--duration", "300", "--batch", "1", "--threads", "1", "-o", str(tmp_path / out),
+            "--store", str(store),
+        ]  # fmt: skip
+
+    subprocess.run(command("first.nc"), capture_output=True, check=True)
+    lock = FileLock(store / "heading_0" / ".lock")
+    lock.acquire()
+    second = subprocess.Popen(
+        command("second.nc"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    time.sleep(10.0)
+    assert second.poll() is None, "it waits while the store is in use"
+    lock.release()
+    out, err = second.communicate(timeout=300)
+    assert second.returncode == 0
+    assert "another campaign is using this store; waiting" in err
+    assert "resumed from" in out and "4 of 4 seeds" in out
+    with xr.open_dataset(tmp_path / "first.nc") as a, xr.open_dataset(tmp_path / "second.nc") as b:
+        assert a["max"].values.tobytes() == b["max"].values.tobytes()

@@ -14,6 +14,7 @@ import xarray as xr
 from . import __version__
 from .atomic import check_file_target, check_folder_target, write_atomically, write_netcdf
 from .errors import VlfsError
+from .provenance import provenance
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -51,7 +52,6 @@ def _connect(address: str):
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import montecarlo
-    from .provenance import provenance
     from .scenario import Scenario
 
     scenario = Scenario.from_toml(args.scenario)
@@ -61,20 +61,24 @@ def _montecarlo(args: argparse.Namespace) -> int:
     )
     store = check_folder_target(args.store or output.with_name(output.name + ".store"))
     client = _connect(args.scheduler) if args.scheduler else None
+    runs = []
     try:
-        runs = [
-            montecarlo(
+        for h in scenario.headings:
+            folder = Path(store) / f"heading_{h:g}"
+            run = montecarlo(
                 scenario.with_heading(h),
                 args.seeds,
                 duration=args.duration,
                 batch=args.batch,
                 threads=args.threads,
                 client=client,
-                store=Path(store) / f"heading_{h:g}",
+                store=folder,
                 peaks=args.peaks,
             )
-            for h in scenario.headings
-        ]
+            reused = run.attrs.pop("seeds_from_store")
+            if reused:
+                print(f"heading {h:g} deg: resumed from {folder}, {reused} of {args.seeds} seeds")
+            runs.append(run)
     finally:
         if client is not None:
             client.close()
@@ -190,22 +194,36 @@ def _rao(args: argparse.Namespace) -> int:
 
     if args.count < 1 or not 0 < args.omega_min <= args.omega_max:
         raise VlfsError("--count must be >= 1 and 0 < --omega-min <= --omega-max")
+    output = check_file_target(
+        args.output or Path(args.scenario).with_suffix(".rao.nc").name, inputs=[args.scenario]
+    )
     scenario = Scenario.from_toml(args.scenario)
     omega = np.linspace(args.omega_min, args.omega_max, args.count)
+    results = []
     for heading in scenario.headings:
         result = rao(scenario.with_heading(heading), omega)
-        print(f"heading {heading:g} deg: |connector force| per metre of wave amplitude (MN/m)")
+        results.append(result)
+        names = [f"{c}.{d}" for c in result.connector.values for d in result.direction.values]
         print(
-            f"{'omega':>7} "
-            + " ".join(
-                f"{c}.{d:>1}".rjust(9)
-                for c in result.connector.values
-                for d in result.direction.values
-            )
+            f"heading {heading:g} deg: connector force per metre of wave amplitude, "
+            "|F| (MN/m) and phase (deg, exp(+i w t), wave at the origin)"
         )
+        print(f"{'omega':>7} " + " ".join(f"{n:>16}" for n in names))
         for k, w in enumerate(omega):
-            loads = np.abs(result.connector_force.values[k]).ravel() / 1e6
-            print(f"{w:7.3f} " + " ".join(f"{v:9.3f}" for v in loads))
+            loads = result.connector_force.values[k].ravel()
+            cells = [f"{abs(f) / 1e6:9.3f} {np.degrees(np.angle(f)):6.1f}" for f in loads]
+            print(f"{w:7.3f} " + " ".join(cells))
+    data = xr.concat(results, dim="heading", combine_attrs="drop_conflicts")
+    data = data.assign_coords(heading=("heading", scenario.headings, {"units": "deg"}))
+    written = xr.Dataset(attrs={**data.attrs, **provenance(), "scenario": scenario.text})
+    for name, values in data.data_vars.items():
+        units = values.attrs.get("units", "")
+        written[f"{name}_magnitude"] = abs(values).assign_attrs(units=units)
+        written[f"{name}_phase"] = xr.apply_ufunc(np.angle, values).assign_attrs(
+            units="rad", convention="exp(+i omega t), wave elevation at the origin"
+        )
+    write_netcdf(written, output)
+    print(f"wrote {output}")
     return 0
 
 
@@ -247,24 +265,34 @@ def parser() -> argparse.ArgumentParser:
     run = commands.add_parser(
         "run", help="simulate a scenario (every heading, with and without impacts)"
     )
-    run.add_argument("scenario", type=Path, help="scenario TOML file")
-    run.add_argument("-o", "--output", type=Path, help="results NetCDF (default: SCENARIO.nc here)")
-    run.add_argument("--plot", type=Path, metavar="DIR", help="also write the figures into DIR")
+    run.add_argument("scenario", type=Path, help="scenario TOML file (see `vlfs schema`)")
+    run.add_argument(
+        "-o", "--output", type=Path, help="results NetCDF (default: SCENARIO.nc, here)"
+    )
+    run.add_argument(
+        "--plot", type=Path, metavar="DIR", help="also write the figures into DIR (default: none)"
+    )
     run.set_defaults(handler=_run)
 
     mc = commands.add_parser("montecarlo", help="many seeds of a scenario's sea: load statistics")
-    mc.add_argument("scenario", type=Path)
+    mc.add_argument("scenario", type=Path, help="scenario TOML file; every heading is a campaign")
     mc.add_argument("--seeds", type=int, required=True, help="number of seeds (>= 1)")
-    mc.add_argument("--duration", type=float, help="record length per seed (s)")
-    mc.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port)")
     mc.add_argument(
-        "-o", "--output", type=Path, help="campaign NetCDF (default SCENARIO.campaign.nc)"
+        "--duration", type=float, help="record length per seed, s (default: [time] duration)"
     )
-    mc.add_argument("--store", type=Path, help="checkpoint folder (default OUTPUT.store)")
-    mc.add_argument("--batch", type=int, help="seeds per chunk (default 16)")
+    mc.add_argument(
+        "--scheduler", help="Dask scheduler address, tcp://host:port (default: run here)"
+    )
+    mc.add_argument(
+        "-o", "--output", type=Path, help="campaign NetCDF (default: SCENARIO.campaign.nc, here)"
+    )
+    mc.add_argument(
+        "--store", type=Path, help="checkpoint folder, reused on restart (default: OUTPUT.store)"
+    )
+    mc.add_argument("--batch", type=int, help="seeds per chunk (default: 16)")
     mc.add_argument("--threads", type=int, help="threads per chunk (default: all cores)")
     mc.add_argument(
-        "--peaks", type=int, default=0, help="keep each seed's K largest cycle peaks (default 0)"
+        "--peaks", type=int, default=0, help="keep each seed's K largest cycle peaks (default: 0)"
     )
     mc.set_defaults(handler=_montecarlo)
 
@@ -295,8 +323,10 @@ def parser() -> argparse.ArgumentParser:
     extremes.set_defaults(handler=_extremes)
 
     plot = commands.add_parser("plot", help="figures of connector loads from a results file")
-    plot.add_argument("results", type=Path)
-    plot.add_argument("-o", "--output", type=Path, default=Path("."), help="folder for the PNGs")
+    plot.add_argument("results", type=Path, help="a results file of `vlfs run`")
+    plot.add_argument(
+        "-o", "--output", type=Path, default=Path("."), help="folder for the PNGs (default: .)"
+    )
     plot.add_argument(
         "--connector",
         action="append",
@@ -305,10 +335,20 @@ def parser() -> argparse.ArgumentParser:
     plot.set_defaults(handler=_plot)
 
     rao = commands.add_parser("rao", help="frequency-domain connector-force RAOs of a scenario")
-    rao.add_argument("scenario", type=Path)
-    rao.add_argument("--omega-min", type=float, default=0.2, help="rad/s")
-    rao.add_argument("--omega-max", type=float, default=1.5, help="rad/s")
-    rao.add_argument("--count", type=int, default=14)
+    rao.add_argument("scenario", type=Path, help="scenario TOML file; every heading")
+    rao.add_argument(
+        "--omega-min", type=float, default=0.2, help="lowest frequency, rad/s (default: 0.2)"
+    )
+    rao.add_argument(
+        "--omega-max", type=float, default=1.5, help="highest frequency, rad/s (default: 1.5)"
+    )
+    rao.add_argument("--count", type=int, default=14, help="number of frequencies (default: 14)")
+    rao.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        help="NetCDF of the complex RAOs as magnitude and phase (default: SCENARIO.rao.nc, here)",
+    )
     rao.set_defaults(handler=_rao)
 
     schema = commands.add_parser(
@@ -332,7 +372,7 @@ def parser() -> argparse.ArgumentParser:
         default=Path("results"),
         help="folder for demo.nc and demo.png (default: results)",
     )
-    demo.add_argument("--modules", type=int, default=5, help="number of modules (>= 2)")
+    demo.add_argument("--modules", type=int, default=5, help="number of modules, >= 2 (default: 5)")
     demo.set_defaults(handler=_demo)
     return top
 

@@ -109,8 +109,10 @@ def montecarlo(
         histories=histories,
         peaks=peaks,
     )
-    store_ = ChunkStore(store)
     disabled = None if progress is None else not progress
-    with tqdm(total=len(plan.seeds), unit="seed", disable=disabled, desc="seeds") as bar:
-        results = run_chunks(plan, store_, client=client, progress=bar.update)
-    return campaign_dataset(plan, results)
+    with ChunkStore(store) as chunks:
+        with tqdm(total=len(plan.seeds), unit="seed", disable=disabled, desc="seeds") as bar:
+            results = run_chunks(plan, chunks, client=client, progress=bar.update)
+    data = campaign_dataset(plan, results)
+    data.attrs["seeds_from_store"] = results.reused
+    return data

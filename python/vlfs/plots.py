@@ -5,7 +5,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
+
+
+def impact_windows(data: xr.Dataset) -> list[tuple[float, float]]:
+    """The time spans (s) in which an impact of ``data`` pushes (``impact_force``)."""
+    if "impact_force" not in data or data.sizes.get("impact", 0) == 0:
+        return []
+    force = data.impact_force
+    pushing = (abs(force) > 0).any(dim=[d for d in force.dims if d != "time"]).values
+    time = data.time.values
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], pushing.astype(int), [0]])))
+    return [
+        (float(time[a]), float(time[min(b, time.size - 1)]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True)
+    ]
 
 
 def plot_connector_loads(
@@ -14,12 +29,13 @@ def plot_connector_loads(
     """Connector-load figures, one PNG per heading.
 
     Each figure has a row per connector and a column per direction (x, y, z),
-    waves only and waves plus impact overlaid.
+    waves only and waves plus impact overlaid, the impacts' time shaded, and a
+    title with the scenario's title and the heading.
 
     Parameters
     ----------
     data : xarray.Dataset
-        Results of :func:`vlfs.study.run_study` (or a file ``vlfs run`` wrote).
+        Results of :func:`vlfs.load_cases.run_load_cases` (or a file ``vlfs run`` wrote).
     folder : path
         Where to write the figures (created if needed).
     connectors : list of str, optional
@@ -59,12 +75,18 @@ def plot_connector_loads(
                         heading=heading, case=case, connector=name, direction=direction
                     )
                     ax.plot(data.time, f / 1e6, color=colour, lw=0.7, label=str(case))
-                ax.set_title(f"{name} {direction}, heading {heading:g} deg", fontsize=10)
+                for start, end in impact_windows(data):
+                    ax.axvspan(start, end, color="0.85", zorder=0, label="impact")
+                ax.set_title(f"{name} {direction}", fontsize=10)
                 ax.set_ylabel("load (MN)")
                 ax.grid(alpha=0.3)
         for ax in axes[-1]:
             ax.set_xlabel("time (s)")
-        axes[0, 0].legend(fontsize=8)
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        unique = dict(zip(labels, handles, strict=True))
+        axes[0, 0].legend(unique.values(), unique.keys(), fontsize=8)
+        title = data.attrs.get("title") or "connector loads"
+        fig.suptitle(f"{title}: connector loads (MN), heading {heading:g} deg", fontsize=11)
         path = folder / f"connector_loads_heading_{heading:g}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -34,6 +34,8 @@ class Results:
 
     pieces: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
     histories: dict[tuple[str, int], np.ndarray] = field(default_factory=dict)
+    #: Seeds whose results were taken from the store.
+    reused: int = 0
 
 
 def run_chunks(
@@ -56,6 +58,7 @@ def run_chunks(
             todo.append((chunk, waves, key))
         else:
             results.pieces[chunk.number] = stored
+            results.reused += len(chunk.seeds)
             if progress is not None:
                 progress(len(chunk.seeds))
 

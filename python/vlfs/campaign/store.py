@@ -6,11 +6,13 @@ a damaged one is ever taken for it."""
 from __future__ import annotations
 
 import hashlib
+import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import xarray as xr
+from filelock import FileLock, Timeout
 
 from ..atomic import write_netcdf
 from ..errors import InputError
@@ -34,12 +36,35 @@ def contents_checksum(values: dict[str, Any]) -> str:
 
 
 class ChunkStore:
-    """The checkpoint folder ``folder`` (made if missing), or no store at all (``None``)."""
+    """The checkpoint folder ``folder`` (made if missing), or no store at all (``None``).
+
+    Used as a context manager, it holds the folder's lock (``.lock``, a
+    :class:`filelock.FileLock`) while a campaign runs: a second campaign on the same
+    store waits for the first, then takes the chunks it finished."""
 
     def __init__(self, folder: str | Path | None) -> None:
         self.folder = None if folder is None else Path(folder)
+        self._lock: FileLock | None = None
         if self.folder is not None:
             self.folder.mkdir(parents=True, exist_ok=True)
+            self._lock = FileLock(self.folder / ".lock")
+
+    def __enter__(self) -> ChunkStore:
+        if self._lock is not None:
+            try:
+                self._lock.acquire(timeout=0)
+            except Timeout:
+                warnings.warn(
+                    f"{self.folder}: another campaign is using this store; waiting for it "
+                    "to finish, then taking its chunks",
+                    stacklevel=3,
+                )
+                self._lock.acquire()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._lock is not None:
+            self._lock.release()
 
     def path(self, chunk: Chunk) -> Path | None:
         """Where the chunk's file is (or would be)."""
