@@ -375,3 +375,11 @@ def test_a_second_campaign_on_a_store_in_use_waits_and_takes_the_first_ones_chun
     assert "resumed from" in out and "4 of 4 seeds" in out
     with xr.open_dataset(tmp_path / "first.nc") as a, xr.open_dataset(tmp_path / "second.nc") as b:
         assert a["max"].values.tobytes() == b["max"].values.tobytes()
+
+
+def test_a_campaign_too_large_for_memory_is_refused_before_it_runs(scenario):
+    with pytest.raises(InputError, match=r"impacts' response needs about .* GiB, more than"):
+        montecarlo(scenario, 1, duration=1e8, progress=False)
+    wide = scenario.without_impacts().with_keys(sea={"components": 4_000_000})
+    with pytest.raises(InputError, match=r"4000000 wave components.* lower --batch"):
+        montecarlo(wide, 16, progress=False)

@@ -15,6 +15,7 @@ import numpy as np
 
 from .. import engine
 from ..errors import InputError
+from ..memory_budget import require_memory
 from ..radiation import check_passivity
 from ..scenario import Scenario
 from ..scenario_model import ScenarioModel
@@ -155,6 +156,20 @@ class CampaignPlan:
         check_passivity(scenario, duration)
         model = ScenarioModel.of(scenario)
         n_steps = round(duration / dt) + 1
+        n_free, n_out = model.free.size, model.engine.n_outputs
+        components = scenario.sea.components or 1
+        cases = 2 if scenario.impacts else 1
+        require_memory(
+            # a chunk's complex amplitudes (and their real and imaginary parts), the kept
+            # histories and, with impacts, their response over the record
+            48.0 * min(batch, len(indices)) * components * n_free
+            + 8.0 * n_steps * n_out * cases * len(keep)
+            + (8.0 * n_steps * (n_free + n_out) if scenario.impacts else 0.0),
+            f"{scenario.source}: a campaign of {duration:g}-s records at dt = {dt:g} s with "
+            f"{components} wave components, {len(keep)} histories kept"
+            + (" and the impacts' response" if scenario.impacts else ""),
+            "lower --batch (components), keep fewer histories, or shorten the records",
+        )
         offset_start, offset = impact_response(model, n_steps)
         schedule = engine.Schedule(
             n_steps,
