@@ -217,3 +217,21 @@ signal.signal(signal.SIGINT, signal.default_int_handler)
 from vlfs.cli import main
 sys.exit(main(["run", sys.argv[1], "-o", sys.argv[2]]))
 """
+
+
+def test_the_shipped_scenarios_are_listed_written_out_and_run_by_name(tmp_path, capsys):
+    from vlfs import builtin_scenarios
+    from vlfs.scenario import Scenario
+
+    assert main(["example", "list"]) == 0
+    assert "paper  Gu et al. (2015)" in capsys.readouterr().out
+    written = tmp_path / "paper.toml"
+    assert main(["example", "paper", "-o", str(written)]) == 0
+    assert written.read_text() == PAPER.read_text()  # examples/paper.toml is the shipped file
+    assert main(["example", "paper", "-o", str(written)]) == 2
+    assert "exists; remove it" in capsys.readouterr().err
+    assert main(["example", "nonesuch"]) == 2
+    assert "no shipped scenario 'nonesuch'" in capsys.readouterr().err
+    shipped = Scenario.from_toml("builtin:paper")
+    assert shipped.to_mapping() == Scenario.from_toml(PAPER).to_mapping()
+    assert builtin_scenarios.path_of("builtin:paper").is_file()

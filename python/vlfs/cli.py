@@ -17,13 +17,18 @@ from .errors import VlfsError
 from .provenance import provenance
 
 
+def _default_output(scenario: Path, suffix: str) -> Path:
+    """``SCENARIO`` + ``suffix`` in the current folder (``paper.nc`` for ``builtin:paper``)."""
+    return Path(Path(str(scenario).removeprefix("builtin:")).with_suffix(suffix).name)
+
+
 def _run(args: argparse.Namespace) -> int:
     from .load_cases import run_load_cases, summary_table
     from .plots import plot_connector_loads
     from .scenario import Scenario
 
     output = check_file_target(
-        args.output or Path(args.scenario).with_suffix(".nc").name, inputs=[args.scenario]
+        args.output or _default_output(args.scenario, ".nc"), inputs=[args.scenario]
     )
     if args.plot:
         check_folder_target(args.plot)
@@ -56,7 +61,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
 
     scenario = Scenario.from_toml(args.scenario)
     output = check_file_target(
-        args.output or Path(args.scenario).with_suffix(".campaign.nc").name,
+        args.output or _default_output(args.scenario, ".campaign.nc"),
         inputs=[args.scenario],
     )
     store = check_folder_target(args.store or output.with_name(output.name + ".store"))
@@ -195,7 +200,7 @@ def _rao(args: argparse.Namespace) -> int:
     if args.count < 1 or not 0 < args.omega_min <= args.omega_max:
         raise VlfsError("--count must be >= 1 and 0 < --omega-min <= --omega-max")
     output = check_file_target(
-        args.output or Path(args.scenario).with_suffix(".rao.nc").name, inputs=[args.scenario]
+        args.output or _default_output(args.scenario, ".rao.nc"), inputs=[args.scenario]
     )
     scenario = Scenario.from_toml(args.scenario)
     omega = np.linspace(args.omega_min, args.omega_max, args.count)
@@ -239,6 +244,23 @@ def _schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def _example(args: argparse.Namespace) -> int:
+    from . import builtin_scenarios
+
+    if args.name == "list":
+        for name in builtin_scenarios.names():
+            print(f"{name:>12}  {builtin_scenarios.title_of(name)}")
+        print("run one with `vlfs run builtin:NAME`; write it out with `vlfs example NAME -o FILE`")
+        return 0
+    source = builtin_scenarios.path_of(args.name)
+    output = check_file_target(args.output or f"{args.name}.toml")
+    if output.exists():
+        raise VlfsError(f"{output}: exists; remove it or give another -o")
+    write_atomically(output, lambda path: path.write_text(source.read_text()))
+    print(f"wrote {output} (run it with `vlfs run {output}`)")
+    return 0
+
+
 def _demo(args: argparse.Namespace) -> int:
     from .demo import run_demo
 
@@ -265,7 +287,11 @@ def parser() -> argparse.ArgumentParser:
     run = commands.add_parser(
         "run", help="simulate a scenario (every heading, with and without impacts)"
     )
-    run.add_argument("scenario", type=Path, help="scenario TOML file (see `vlfs schema`)")
+    run.add_argument(
+        "scenario",
+        type=Path,
+        help="scenario TOML file (see `vlfs schema`), or builtin:NAME (vlfs example list)",
+    )
     run.add_argument(
         "-o", "--output", type=Path, help="results NetCDF (default: SCENARIO.nc, here)"
     )
@@ -350,6 +376,15 @@ def parser() -> argparse.ArgumentParser:
         help="NetCDF of the complex RAOs as magnitude and phase (default: SCENARIO.rao.nc, here)",
     )
     rao.set_defaults(handler=_rao)
+
+    example = commands.add_parser(
+        "example", help="the scenarios shipped with vlfs: list them, or write one out"
+    )
+    example.add_argument("name", help="`list`, or a shipped scenario's name (e.g. paper)")
+    example.add_argument(
+        "-o", "--output", type=Path, help="the file to write (default: NAME.toml, here)"
+    )
+    example.set_defaults(handler=_example)
 
     schema = commands.add_parser(
         "schema", help="the scenario-file key reference (Markdown): tables, keys, defaults, units"

@@ -33,6 +33,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+from . import builtin_scenarios
 from .declarations import (
     Boolean,
     Declaration,
@@ -604,7 +605,10 @@ class Scenario:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Scenario:
-        """Reads and checks the scenario file ``path``."""
+        """Reads and checks the scenario file ``path`` (``builtin:NAME`` for a shipped
+        one, :mod:`vlfs.builtin_scenarios`)."""
+        if str(path).startswith(builtin_scenarios.PREFIX):
+            path = builtin_scenarios.path_of(str(path))
         path = Path(path)
         try:
             content = path.read_bytes()
