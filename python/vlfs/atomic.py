@@ -47,7 +47,7 @@ def check_folder_target(path: str | Path) -> Path:
     return path
 
 
-def write_atomically(path: str | Path, write: Callable[[Path], None]) -> Path:
+def write_atomically(path: str | Path, write: Callable[[Path], object]) -> Path:
     """Calls ``write(temporary)`` on a new file beside ``path``, flushes it to disk and
     renames it to ``path`` (made readable as the umask allows, as a new file would be).
 
