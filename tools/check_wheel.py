@@ -2,7 +2,7 @@
 
     python tools/check_wheel.py [--work FOLDER] [--skip-sdist]
 
-1. ``maturin build --release --compatibility manylinux_2_28 --auditwheel check``:
+1. ``maturin build --release --zig --compatibility manylinux_2_28 --auditwheel check``:
    fails when the wheel is not manylinux_2_28 compliant; its tags must be
    ``cp310-abi3`` (one wheel for CPython 3.10 and later) and ``manylinux_2_28``.
 2. For every CPython 3.10 to 3.13 found on this machine, a fresh virtual
@@ -61,6 +61,22 @@ def interpreters() -> dict[str, Path]:
     return found
 
 
+def zig(work: Path) -> list[str]:
+    """maturin's ``--zig`` (link against glibc 2.28 with zig's ``cc``) where this is
+    Linux, with ``zig`` on the PATH: the ``ziglang`` package's, by a wrapper in
+    ``work/bin`` when no ``zig`` is installed. The host's newer glibc would make the
+    wheel fail the manylinux_2_28 check otherwise."""
+    if sys.platform != "linux":
+        return []
+    if shutil.which("zig") is None:
+        wrapper = work / "bin" / "zig"
+        wrapper.parent.mkdir(parents=True, exist_ok=True)
+        wrapper.write_text(f'#!/bin/sh\nexec "{sys.executable}" -m ziglang "$@"\n')
+        wrapper.chmod(0o755)
+        os.environ["PATH"] = f"{wrapper.parent}{os.pathsep}{os.environ['PATH']}"
+    return ["--zig"]
+
+
 def without_rust() -> dict[str, str]:
     """The environment with no cargo or rustc on the PATH."""
     entries = os.environ.get("PATH", "").split(os.pathsep)
@@ -111,7 +127,8 @@ def main() -> int:
     dist = work / "dist"
     shutil.rmtree(dist, ignore_errors=True)
     build = [sys.executable, "-m", "maturin", "build", "--release", "--out", str(dist)]
-    run([*build, "--compatibility", "manylinux_2_28", "--auditwheel", "check"], cwd=ROOT)
+    compliance = ["--compatibility", "manylinux_2_28", "--auditwheel", "check"]
+    run([*build, *compliance, *zig(work)], cwd=ROOT)
     (wheel,) = dist.glob("*.whl")
     tags = wheel.name.removesuffix(".whl").split("-")[2:]
     print(f"built {wheel.name}: tags {tags}")
