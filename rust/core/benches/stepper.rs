@@ -7,7 +7,8 @@
 //! * `paper_memory/*`: one history plus one push, memory full, for five
 //!   identical uncoupled 6 x 6 blocks of 1201 lags (the paper's example shape),
 //!   with the direct sum, the blocked sum and the automatic FFT-partitioned one;
-//! * `run/1000_steps`: `Simulation::new(..)?.run()` for 1000 steps (the memory
+//! * `run/1000_steps`: `Model::new` and `Simulation::new(&model, ..)?.run()`
+//!   for 1000 steps, as `vlfs.solve_cummins` does (the memory
 //!   fills only after 1200 steps, so the history gets longer along this run);
 //! * `campaign/state_space_step`, `campaign/convolution_step`: one step of a
 //!   lock-step group of 8 campaign seeds on one thread (`run_seeds`), per
@@ -30,7 +31,10 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use vlfs_core::campaign::{Harmonics, Schedule, run_seed, run_seeds};
 use vlfs_core::memory::{Evaluation, MemoryConvolution};
-use vlfs_core::{ArrayView, Inputs, Model, ModelInputs, Scheme, Simulation};
+use vlfs_core::{
+    ArrayView, MemoryEvaluation, ModalFit, Mode, Model, ModelInputs, RadiationInputs, RunInputs,
+    Scheme, Simulation,
+};
 
 const N: usize = 30;
 const N_LAGS: usize = 1201;
@@ -181,21 +185,22 @@ fn paper_memory(c: &mut Criterion) {
 fn run(c: &mut Criterion) {
     let case = case();
     let (square, lags, force) = ([N, N], [N_LAGS, N, N], [RUN_STEPS + 1, N]);
-    let inputs = Inputs {
-        model: ModelInputs {
-            mass: ArrayView::new(&case.mass, &square),
-            stiffness: ArrayView::new(&case.stiffness, &square),
-            dt: DT,
-            damping: Some(ArrayView::new(&case.damping, &square)),
-            kernel: Some(ArrayView::new(&case.kernel, &lags)),
-            output_displacement: None,
-            output_velocity: None,
-            scheme: Scheme::newmark(0.25, 0.5).unwrap(),
-            state_space: None,
-            memory_block: 0,
+    let model = ModelInputs {
+        mass: ArrayView::new(&case.mass, &square),
+        stiffness: ArrayView::new(&case.stiffness, &square),
+        dt: DT,
+        damping: Some(ArrayView::new(&case.damping, &square)),
+        radiation: RadiationInputs::Convolution {
+            kernel: ArrayView::new(&case.kernel, &lags),
+            evaluation: MemoryEvaluation::Automatic,
         },
+        output_displacement: None,
+        output_velocity: None,
+        scheme: Scheme::newmark(0.25, 0.5).unwrap(),
+    };
+    let inputs = RunInputs {
         force: ArrayView::new(&case.force, &force),
-        rk4_midpoint_force: None,
+        force_midpoint: None,
         x0: None,
         v0: None,
         store_states: true,
@@ -204,15 +209,18 @@ fn run(c: &mut Criterion) {
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(8));
     group.bench_function("1000_steps", |b| {
-        b.iter(|| Simulation::new(black_box(&inputs)).unwrap().run().unwrap());
+        b.iter(|| {
+            let model = Model::new(black_box(&model)).unwrap();
+            Simulation::new(&model, &inputs).unwrap().run().unwrap()
+        });
     });
     group.finish();
 }
 
-/// A state-space fit of the paper's shape, `(A, B, C, states)`: per module, 10
-/// kernel entries `(i, j)` with 6 to 32 two-state modes each (705 in all),
+/// A state-space fit of the paper's shape: per module, 10 kernel entries
+/// `(i, j)` with 6 to 32 two-state modes each (705 in all),
 /// `z <- r [[cos t, -sin t], [sin t, cos t]] z + [1, 0] v_j`.
-fn paper_fit(rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
+fn paper_fit(rng: &mut Rng) -> ModalFit {
     let entries = [
         ((0, 0), 32),
         ((1, 1), 22),
@@ -225,26 +233,23 @@ fn paper_fit(rng: &mut Rng) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
         ((1, 3), 6),
         ((3, 1), 6),
     ];
-    let modes: usize = 5 * entries.iter().map(|(_, count)| count).sum::<usize>();
-    let q = 2 * modes;
-    let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
-    let mut at = 0;
+    let mut modes = Vec::new();
     for module in 0..5 {
         for &((i, j), count) in &entries {
             for m in 0..count {
                 let (r, t) = (0.999 - 0.002 * m as f64, 0.01 + 0.05 * m as f64);
-                a[at * q + at] = r * t.cos();
-                a[at * q + at + 1] = -r * t.sin();
-                a[(at + 1) * q + at] = r * t.sin();
-                a[(at + 1) * q + at + 1] = r * t.cos();
-                b[at * N + 6 * module + j] = 1.0;
-                c[(6 * module + i) * q + at] = 1e3 * rng.normal();
-                c[(6 * module + i) * q + at + 1] = 1e3 * rng.normal();
-                at += 2;
+                let residue = [1e3 * rng.normal(), 1e3 * rng.normal()];
+                modes.push(Mode {
+                    re: r * t.cos(),
+                    im: r * t.sin(),
+                    residue,
+                    input: 6 * module + j,
+                    output: 6 * module + i,
+                });
             }
         }
     }
-    (a, b, c, q)
+    ModalFit::new(N, modes).unwrap()
 }
 
 fn campaign(c: &mut Criterion) {
@@ -284,7 +289,7 @@ fn campaign(c: &mut Criterion) {
             }
         }
     }
-    let (a, b, c_fit, q) = paper_fit(&mut rng);
+    let fit = paper_fit(&mut rng);
     let omega: Vec<f64> = (0..50).map(|j| 0.3 + 0.025 * j as f64).collect();
     let real: Vec<f64> = (0..50 * N).map(|_| 1e5 * rng.normal()).collect();
     let imag: Vec<f64> = (0..50 * N).map(|_| 1e5 * rng.normal()).collect();
@@ -293,29 +298,32 @@ fn campaign(c: &mut Criterion) {
         real: &real,
         imag: &imag,
     };
-    let (square, lags, out, (qa, qb, qc)) =
-        ([N, N], [N_LAGS, N, N], [24, N], ([q, q], [q, N], [N, q]));
-    let fit = [
-        ArrayView::new(&a, &qa),
-        ArrayView::new(&b, &qb),
-        ArrayView::new(&c_fit, &qc),
-    ];
+    let (square, lags, out) = ([N, N], [N_LAGS, N, N], [24, N]);
+    let kernel = ArrayView::new(&kernel, &lags);
     let cancel = AtomicBool::new(false);
     let mut group = c.benchmark_group("campaign");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(10));
-    for (name, state_space) in [("state_space_step", Some(fit)), ("convolution_step", None)] {
+    let evaluation = MemoryEvaluation::Automatic;
+    for (name, radiation) in [
+        (
+            "state_space_step",
+            RadiationInputs::StateSpace { kernel, fit },
+        ),
+        (
+            "convolution_step",
+            RadiationInputs::Convolution { kernel, evaluation },
+        ),
+    ] {
         let inputs = ModelInputs {
             mass: ArrayView::new(&mass, &square),
             stiffness: ArrayView::new(&stiffness, &square),
             dt: DT,
             damping: Some(ArrayView::new(&damping, &square)),
-            kernel: Some(ArrayView::new(&kernel, &lags)),
+            radiation,
             output_displacement: Some(ArrayView::new(&outputs, &out)),
             output_velocity: None,
             scheme: Scheme::newmark(0.25, 0.5).unwrap(),
-            memory_block: 0,
-            state_space,
         };
         let model = Model::new(&inputs).unwrap();
         let schedule = |n_steps: usize| Schedule {

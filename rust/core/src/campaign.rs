@@ -22,7 +22,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::array::ArrayView;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, guarded};
 use crate::lockstep::{GROUP, Group, SeedLanes, Shared};
 use crate::model::Model;
 use crate::simd::Lanes;
@@ -46,13 +46,73 @@ pub struct Schedule<'a> {
     pub ramp: f64,
     /// Samples left out of the statistics from the start (the start-up).
     pub discard: usize,
-    /// A force added to every seed from sample `start` on, row-major `(m, n)`.
-    pub extra: Option<(usize, ArrayView<'a>)>,
-    /// Outputs added from sample `start` on, row-major `(m, n_outputs)`, for a
-    /// second set of statistics (the response to a deterministic load).
-    pub offset: Option<(usize, ArrayView<'a>)>,
+    /// A force added to every seed (N, `(m, n)`).
+    pub extra: Option<Window<'a>>,
+    /// Outputs added to every seed's (`(m, n_outputs)`) for a second set of
+    /// statistics (the response to a deterministic load).
+    pub offset: Option<Window<'a>>,
     /// How many of the largest cycle peaks of each output to keep (0: none).
     pub peaks: usize,
+}
+
+/// Rows added to a run from sample `start` on: row-major `(m, width)`, row
+/// `step - start` at `step`.
+#[derive(Debug, Clone, Copy)]
+pub struct Window<'a> {
+    pub start: usize,
+    pub rows: ArrayView<'a>,
+}
+
+impl<'a> Window<'a> {
+    /// The row at `step`, if `step` falls in the window.
+    fn row(&self, step: usize) -> Option<&'a [f64]> {
+        let r = step
+            .checked_sub(self.start)
+            .filter(|&r| r < self.rows.shape[0])?;
+        let width = self.rows.shape[1];
+        Some(&self.rows.data[r * width..(r + 1) * width])
+    }
+}
+
+impl Schedule<'_> {
+    /// Checks what does not depend on the model, naming the bad argument:
+    /// the counts, the ramp, and that the windows are finite 2-D arrays.
+    pub fn check(&self) -> Result<()> {
+        if self.n_steps < 2 {
+            return Err(Error::Parameter {
+                argument: "n_steps",
+                expected: ">= 2",
+                value: self.n_steps as f64,
+            });
+        }
+        if !(self.ramp.is_finite() && self.ramp >= 0.0) {
+            return Err(Error::Parameter {
+                argument: "ramp",
+                expected: "finite and >= 0 (s)",
+                value: self.ramp,
+            });
+        }
+        if self.discard >= self.n_steps {
+            return Err(Error::Parameter {
+                argument: "discard",
+                expected: "fewer samples than n_steps",
+                value: self.discard as f64,
+            });
+        }
+        if self.peaks > self.n_steps / 2 {
+            return Err(Error::Parameter {
+                argument: "peaks",
+                expected: "at most n_steps / 2 (a cycle takes two steps or more)",
+                value: self.peaks as f64,
+            });
+        }
+        for (name, window) in [("extra_force", self.extra), ("offset", self.offset)] {
+            if let Some(window) = window {
+                window.rows.check(name, &[None, None], "(m, width)")?;
+            }
+        }
+        Ok(())
+    }
 }
 
 /// What one seed gives: the statistics of its outputs, then (with an offset)
@@ -185,52 +245,18 @@ impl Running {
 }
 
 /// Checks a schedule and a seed's harmonics against the model, naming the bad argument.
-pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'_>) -> Result<()> {
-    let n = model.n;
-    if schedule.n_steps < 2 {
-        return Err(Error::Parameter {
-            argument: "n_steps",
-            expected: ">= 2",
-            value: schedule.n_steps as f64,
-        });
+pub fn check(model: &Model, schedule: &Schedule<'_>, harmonics: &Harmonics<'_>) -> Result<()> {
+    let (n, n_out) = (model.n(), model.n_outputs());
+    schedule.check()?;
+    if let Some(extra) = schedule.extra {
+        let rows = extra.rows;
+        rows.check("extra_force", &[None, Some(n)], &format!("(m, {n})"))?;
     }
-    if !(schedule.ramp.is_finite() && schedule.ramp >= 0.0) {
-        return Err(Error::Parameter {
-            argument: "ramp",
-            expected: "finite and >= 0 (s)",
-            value: schedule.ramp,
-        });
+    if let Some(offset) = schedule.offset {
+        let rows = offset.rows;
+        rows.check("offset", &[None, Some(n_out)], &format!("(m, {n_out})"))?;
     }
-    if schedule.discard >= schedule.n_steps {
-        return Err(Error::Parameter {
-            argument: "discard",
-            expected: "fewer samples than n_steps",
-            value: schedule.discard as f64,
-        });
-    }
-    if let Some((_, force)) = schedule.extra {
-        force.check("extra_force", &[None, Some(n)], &format!("(m, {n})"))?;
-    }
-    if let Some((_, offset)) = schedule.offset {
-        let n_out = model.n_outputs;
-        offset.check(
-            "offset_output",
-            &[None, Some(n_out)],
-            &format!("(m, {n_out})"),
-        )?;
-    }
-    if schedule.peaks > schedule.n_steps / 2 {
-        return Err(Error::Parameter {
-            argument: "peaks",
-            expected: "at most n_steps / 2 (a cycle takes two steps or more)",
-            value: schedule.peaks as f64,
-        });
-    }
-    if schedule
-        .n_steps
-        .checked_mul(model.n_outputs.max(1))
-        .is_none()
-    {
+    if schedule.n_steps.checked_mul(n_out.max(1)).is_none() {
         return Err(Error::Parameter {
             argument: "n_steps",
             expected: "a record whose outputs can be counted",
@@ -262,15 +288,6 @@ pub fn check(model: &Model<'_>, schedule: &Schedule<'_>, harmonics: &Harmonics<'
     Ok(())
 }
 
-/// Row `step - start` of a window `(start, rows)` (row-major `(m, width)`), if
-/// `step` falls in it.
-fn window_row<'v>(window: Option<(usize, ArrayView<'v>)>, step: usize) -> Option<&'v [f64]> {
-    let (start, rows) = window?;
-    let r = step.checked_sub(start).filter(|&r| r < rows.shape[0])?;
-    let width = rows.shape[1];
-    Some(&rows.data[r * width..(r + 1) * width])
-}
-
 /// The force at `step` (N, a seed a lane): the waves, the ramp, the extra force.
 #[inline(always)]
 fn force_at(
@@ -286,7 +303,7 @@ fn force_at(
         let r = Lanes::splat(0.5 * (1.0 - (std::f64::consts::PI * t / schedule.ramp).cos()));
         force.iter_mut().for_each(|f| *f = *f * r);
     }
-    if let Some(row) = window_row(schedule.extra, step) {
+    if let Some(row) = schedule.extra.and_then(|w| w.row(step)) {
         force
             .iter_mut()
             .zip(row)
@@ -306,7 +323,7 @@ fn run_group(
     done: &AtomicUsize,
 ) -> Vec<SeedOutcome> {
     let model = shared.model;
-    let (n, dt, n_out) = (model.n, model.dt, model.n_outputs);
+    let (n, dt, n_out) = (model.n(), model.dt(), model.n_outputs());
     let mut outcomes: Vec<Option<SeedOutcome>> = vec![None; seeds.len()];
     let mut histories: Vec<Vec<f64>> = vec![Vec::new(); seeds.len()];
     for (s, seed) in seeds.iter().enumerate() {
@@ -378,7 +395,7 @@ fn run_group(
                 if step >= schedule.discard {
                     stats.add(&y, &active);
                     if let Some(running) = &mut offset_stats {
-                        match window_row(schedule.offset, step) {
+                        match schedule.offset.and_then(|w| w.row(step)) {
                             Some(added) => {
                                 shifted
                                     .iter_mut()
@@ -433,7 +450,7 @@ fn run_group(
 /// its own: its result is bitwise the same as in any group of
 /// [`run_seeds`]. `cancel` is polled every 1024 steps.
 pub fn run_seed(
-    model: &Model<'_>,
+    model: &Model,
     schedule: &Schedule<'_>,
     harmonics: &Harmonics<'_>,
     record: bool,
@@ -449,9 +466,10 @@ pub fn run_seed(
 /// Runs every seed in lock-step groups of 8 (`GROUP`; the seeds in order, the
 /// last group padded) on `threads` threads (at least one); `done` counts
 /// seeds as they end, and setting `cancel` stops the campaign early (the
-/// seeds not finished then come back as [`Error::Cancelled`]).
+/// seeds not finished then come back as [`Error::Cancelled`]). A group that
+/// panics (a bug) gives its seeds [`Error::Internal`], the others go on.
 pub fn run_seeds(
-    model: &Model<'_>,
+    model: &Model,
     schedule: &Schedule<'_>,
     seeds: &[Harmonics<'_>],
     record: &[bool],
@@ -474,22 +492,41 @@ pub fn run_seeds(
         .collect();
     let groups: Vec<(&[Harmonics], &[bool])> =
         seeds.chunks(GROUP).zip(record.chunks(GROUP)).collect();
+    let sizes: Vec<usize> = groups.iter().map(|(seeds, _)| seeds.len()).collect();
+    let run = |g: usize| {
+        let (seeds, record) = groups[g];
+        run_group(&shared, schedule, seeds, record, cancel, done)
+    };
+    run_groups(&sizes, threads, cancel, done, run)
+}
+
+/// `run(g)`, the outcomes of group `g`'s `sizes[g]` seeds, for every group on
+/// `threads` threads (at least one), in the groups' order. Groups not started
+/// when `cancel` is set come back as [`Error::Cancelled`]; a group whose `run`
+/// panics, as [`Error::Internal`].
+fn run_groups(
+    sizes: &[usize],
+    threads: usize,
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+    run: impl Fn(usize) -> Vec<SeedOutcome> + Sync,
+) -> Vec<SeedOutcome> {
     let next = AtomicUsize::new(0);
     let results: Vec<Mutex<Option<Vec<SeedOutcome>>>> =
-        groups.iter().map(|_| Mutex::new(None)).collect();
+        sizes.iter().map(|_| Mutex::new(None)).collect();
     std::thread::scope(|scope| {
-        for _ in 0..threads.max(1).min(groups.len().max(1)) {
+        for _ in 0..threads.max(1).min(sizes.len().max(1)) {
             scope.spawn(|| {
                 loop {
                     let g = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&(seeds, record)) = groups.get(g) else {
+                    let Some(&size) = sizes.get(g) else {
                         break;
                     };
                     let outcomes = if cancel.load(Ordering::Relaxed) {
-                        done.fetch_add(seeds.len(), Ordering::Relaxed);
-                        vec![Err(Error::Cancelled); seeds.len()]
+                        done.fetch_add(size, Ordering::Relaxed);
+                        vec![Err(Error::Cancelled); size]
                     } else {
-                        run_group(&shared, schedule, seeds, record, cancel, done)
+                        guarded(|| run(g)).unwrap_or_else(|err| vec![Err(err); size])
                     };
                     if let Ok(mut slot) = results[g].lock() {
                         *slot = Some(outcomes);
@@ -500,19 +537,64 @@ pub fn run_seeds(
     });
     results
         .into_iter()
-        .zip(&groups)
-        .flat_map(|(slot, (seeds, _))| {
+        .zip(sizes)
+        .flat_map(|(slot, &size)| {
             slot.into_inner()
                 .ok()
                 .flatten()
-                .unwrap_or_else(|| vec![Err(Error::Cancelled); seeds.len()])
+                .unwrap_or_else(|| vec![Err(Error::Cancelled); size])
         })
         .collect()
+}
+
+/// A campaign of `seeds` seeds in groups of 8 on `threads` threads whose
+/// every group panics: the way a bug in a group comes back (each seed an
+/// [`Error::Internal`]), for the tests of the binding's handling of it.
+#[doc(hidden)]
+pub fn panicking_campaign(
+    seeds: usize,
+    threads: usize,
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+) -> Vec<SeedOutcome> {
+    let sizes: Vec<usize> = (0..seeds)
+        .step_by(GROUP)
+        .map(|first| GROUP.min(seeds - first))
+        .collect();
+    run_groups(&sizes, threads, cancel, done, |g| {
+        panic!("group {g} panicked on purpose")
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_group_that_panics_fails_its_seeds_alone_as_an_internal_error() {
+        let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+        let seed = SeedRun {
+            statistics: Vec::new(),
+            history: vec![1.0],
+        };
+        let outcomes = run_groups(&[8, 8, 3], 2, &cancel, &done, |g| {
+            assert_ne!(g, 1, "a bug in group 1");
+            vec![Ok(seed.clone()); [8, 8, 3][g]]
+        });
+        assert_eq!(outcomes.len(), 19);
+        for (s, outcome) in outcomes.iter().enumerate() {
+            match (s / 8, outcome) {
+                (1, Err(Error::Internal { message })) => {
+                    assert!(message.contains("a bug in group 1"), "{message}");
+                }
+                (0 | 2, Ok(run)) => assert_eq!(run, &seed),
+                _ => panic!("seed {s}: {outcome:?}"),
+            }
+        }
+        let all = panicking_campaign(11, 2, &cancel, &done);
+        assert_eq!(all.len(), 11);
+        assert!(all.iter().all(|o| matches!(o, Err(Error::Internal { .. }))));
+    }
 
     #[test]
     fn cycle_peaks_are_the_maxima_between_zero_up_crossings() {

@@ -30,10 +30,17 @@ pub enum Error {
     SingularEffectiveMatrix { pivot: f64, scale: f64 },
     /// An explicit scheme's time step is above its stability limit (s).
     ExplicitUnstable { dt: f64, limit: f64 },
+    /// An argument the scheme does not take, or one it needs and did not get.
+    Scheme {
+        argument: &'static str,
+        reason: &'static str,
+    },
     /// The state became non-finite during stepping.
     Diverged { step: usize, time: f64 },
     /// A campaign was cancelled before this seed finished.
     Cancelled,
+    /// The code failed where it should not have (a panic): a bug, not the input's fault.
+    Internal { message: String },
 }
 
 /// Shorthand used across the crate.
@@ -83,7 +90,13 @@ impl fmt::Display for Error {
                  model, {limit:.3e} s (its fastest mode would grow); use dt <= {limit:.3e} s, \
                  or an implicit scheme (newmark, generalized-alpha)"
             ),
+            Error::Scheme { argument, reason } => write!(f, "`{argument}` {reason}"),
             Error::Cancelled => write!(f, "cancelled before it finished"),
+            Error::Internal { message } => write!(
+                f,
+                "internal error: {message}. This is a bug in vlfs, not a problem with the \
+                 input; please report it with the code that raised it"
+            ),
             Error::Diverged { step, time } => write!(
                 f,
                 "the solution became non-finite at step {step} (t = {time} s); \
@@ -94,3 +107,19 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// `work()`, or [`Error::Internal`] with its message if it panics. What `work`
+/// borrows mutably must not be used after a panic (it may be half updated).
+pub fn guarded<T>(work: impl FnOnce() -> T) -> Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)).map_err(|payload| {
+        let message = match (
+            payload.downcast_ref::<&str>(),
+            payload.downcast_ref::<String>(),
+        ) {
+            (Some(text), _) => format!("a panic: {text}"),
+            (_, Some(text)) => format!("a panic: {text}"),
+            _ => "a panic".to_string(),
+        };
+        Error::Internal { message }
+    })
+}

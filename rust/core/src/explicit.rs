@@ -11,14 +11,14 @@
 //! through the four stages, as WEC-Sim's convolution block does. Holding `R`
 //! makes the scheme first order in `dt` wherever the memory matters, and it is
 //! explicit: stable only below a time step set by the fastest mode, which
-//! [`Rk4::new`] checks. The stages need the force at the step midpoints.
+//! a run checks when it starts. The stages need the force at the step midpoints.
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 
 use crate::error::{Error, Result};
 use crate::matvec::LaneMatrix;
-use crate::memory::Radiation;
+use crate::memory::Memory;
 use crate::stepper::{System, factor_spd, square};
 
 /// `a = M^{-1} (f - R - C x - B v)` at `[x; v]`.
@@ -41,11 +41,11 @@ impl Dynamics {
 }
 
 /// The state and the fixed matrices of an RK4 run.
-pub struct Rk4 {
+pub(crate) struct Rk4 {
     n: usize,
     dt: f64,
     dynamics: Dynamics,
-    memory: Option<Radiation>,
+    memory: Option<Memory>,
     /// `dt K_0 / 2`.
     k0_half: Option<LaneMatrix>,
     /// `[x; v]` at the current step, and the acceleration there.
@@ -131,7 +131,7 @@ impl Rk4 {
         let mut restoring = Mat::zeros(n, 2 * n);
         restoring.subcols_mut(0, n).copy_from(&stiffness);
         restoring.subcols_mut(n, n).copy_from(&damping);
-        let memory = system.radiation(v0);
+        let memory = system.memory(v0);
         let k0_half = system.k0_half().map(|k| LaneMatrix::new(k.as_ref()));
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);

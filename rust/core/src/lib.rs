@@ -8,7 +8,10 @@
 //! ```
 //!
 //! integrated in time with an implicit Newmark or generalized-alpha scheme
-//! ([`Scheme`]). The memory integral uses the trapezoid rule on the step grid,
+//! ([`Scheme`]), or WEC-Sim's explicit RK4 for cross-checks. A [`Model`] holds
+//! the system, its radiation memory, the scheme and the output matrices,
+//! checked once; runs ([`Simulation`]) and seed campaigns ([`campaign`]) step
+//! it. The memory integral uses the trapezoid rule on the step grid,
 //! and its current-step term is implicit ([`memory`]), so stiffness ratios of
 //! 1e7 and more (connectors next to hydrostatics) stay unconditionally stable.
 //! The effective matrix is factorised and inverted once per run ([`stepper`]);
@@ -39,6 +42,7 @@ mod waves;
 
 pub use array::ArrayView;
 pub use error::{Error, Result};
-pub use model::{Model, ModelInputs};
-pub use scheme::Scheme;
-pub use simulation::{Inputs, Record, Simulation};
+pub use memory::{MemoryEvaluation, ModalFit, Mode};
+pub use model::{Kernel, Model, ModelInputs, Radiation, RadiationInputs};
+pub use scheme::{GeneralizedAlpha, Newmark, Scheme};
+pub use simulation::{Record, RunInputs, Simulation};

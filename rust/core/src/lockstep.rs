@@ -15,10 +15,10 @@
 //! stepped with the others (its NaNs stay in its lane) and is reported by
 //! [`Group::step`].
 
-use crate::error::Result;
-use crate::memory::{Evaluation, MemoryConvolution};
-use crate::model::Model;
-use crate::scheme::Scheme;
+use crate::error::{Error, Result};
+use crate::memory::MemoryConvolution;
+use crate::model::{Model, Radiation};
+use crate::scheme::Implicit;
 use crate::simd::{LANES, Lanes, flat, flat_mut};
 use crate::state_space::SeedStateSpace;
 use crate::stepper::Iteration;
@@ -85,37 +85,47 @@ impl SeedRadiation {
 /// What every group of a campaign shares: the model, its factorised iteration,
 /// and its memory at rest (each group starts from a copy).
 pub(crate) struct Shared<'m> {
-    pub(crate) model: &'m Model<'m>,
+    pub(crate) model: &'m Model,
+    scheme: Implicit,
     iteration: Iteration,
     memory: Option<SeedRadiation>,
 }
 
 impl<'m> Shared<'m> {
-    pub(crate) fn new(model: &'m Model<'m>) -> Result<Self> {
+    /// Refuses an explicit scheme: seeds are stepped by an implicit one.
+    pub(crate) fn new(model: &'m Model) -> Result<Self> {
+        let scheme = model.scheme().implicit().ok_or(Error::Scheme {
+            argument: "scheme",
+            reason: "\"rk4\" (explicit, for cross-checks with WEC-Sim) is for single runs; \
+                     seed campaigns use \"newmark\" or \"generalized-alpha\"",
+        })?;
         let system = model.system();
         let (n, dt) = (system.n, system.dt);
-        let iteration = Iteration::new(&system, model.scheme)?;
-        let memory =
-            system.kernel.map(
-                |(kernel, n_lags)| match (system.state_space, system.memory_block) {
-                    (Some(fit), _) => SeedRadiation::StateSpace(SeedStateSpace::new(&fit, n)),
-                    (None, block) => {
-                        let evaluation = match block {
-                            0 => Evaluation::automatic(n_lags),
-                            b => Evaluation::Blocked(b),
-                        };
-                        SeedRadiation::Convolution {
-                            memory: MemoryConvolution::for_seeds(
-                                kernel, n_lags, n, dt, GROUP, evaluation,
-                            ),
-                            velocity: vec![0.0; GROUP * n],
-                            history: vec![0.0; GROUP * n],
-                        }
-                    }
-                },
-            );
+        let iteration = Iteration::new(&system, scheme)?;
+        let memory = match system.radiation {
+            Radiation::None => None,
+            Radiation::StateSpace { fit, .. } => {
+                Some(SeedRadiation::StateSpace(SeedStateSpace::new(fit)))
+            }
+            Radiation::Convolution { kernel, evaluation } => {
+                let lags = kernel.lags();
+                Some(SeedRadiation::Convolution {
+                    memory: MemoryConvolution::for_seeds(
+                        kernel.data(),
+                        lags,
+                        n,
+                        dt,
+                        GROUP,
+                        evaluation.plan(lags),
+                    ),
+                    velocity: vec![0.0; GROUP * n],
+                    history: vec![0.0; GROUP * n],
+                })
+            }
+        };
         Ok(Self {
             model,
+            scheme,
             iteration,
             memory,
         })
@@ -126,7 +136,7 @@ impl<'m> Shared<'m> {
 pub(crate) struct Group<'s> {
     shared: &'s Iteration,
     n: usize,
-    scheme: Scheme,
+    scheme: Implicit,
     /// `[x; v; a]` and the gain's input, as in [`crate::stepper::Stepper`].
     state: Vec<SeedLanes>,
     input: Vec<SeedLanes>,
@@ -142,7 +152,7 @@ impl<'s> Group<'s> {
     /// Starts every seed at rest under the force `f0` at t = 0 (N, a seed a
     /// lane); returns the group and which lanes are finite.
     pub(crate) fn new(shared: &'s Shared<'_>, f0: &[SeedLanes]) -> (Self, [bool; GROUP]) {
-        let n = shared.model.n;
+        let n = shared.model.n();
         let zeros = vec![0.0; n];
         let mut acceleration = vec![Lanes::ZERO; n];
         for s in 0..GROUP {
@@ -157,7 +167,7 @@ impl<'s> Group<'s> {
         let group = Self {
             shared: &shared.iteration,
             n,
-            scheme: shared.model.scheme,
+            scheme: shared.scheme,
             state,
             input: vec![Lanes::ZERO; shared.iteration.gain.cols()],
             memory: shared.memory.clone(),
@@ -244,9 +254,13 @@ impl<'s> Group<'s> {
 
 #[cfg(test)]
 mod tests {
+    use std::num::NonZeroUsize;
+
     use super::*;
     use crate::array::ArrayView;
-    use crate::model::ModelInputs;
+    use crate::memory::{MemoryEvaluation, ModalFit, Mode};
+    use crate::model::{ModelInputs, RadiationInputs};
+    use crate::scheme::Scheme;
     use crate::stepper::Stepper;
 
     /// A 4-DOF chain: two 2-DOF modules, a spring between them.
@@ -276,41 +290,31 @@ mod tests {
         k
     }
 
-    /// A fit with damped rotations, a general two-state mode and a dense
-    /// three-state block: `(a, b, c, q)`.
-    fn fit() -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
-        let q = 9;
-        let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
-        let set = |m: &mut Vec<f64>, cols: usize, i: usize, j: usize, v: f64| m[i * cols + j] = v;
-        // Rotations on channels (0 -> 0), (1 -> 1), (0 -> 0) again: states 0..6.
-        for (r, (input, output)) in [(0, 0), (1, 1), (0, 0)].into_iter().enumerate() {
+    /// A fit of damped rotations (two of them on one channel) and real poles
+    /// on the 4 DOFs.
+    fn fit() -> ModalFit {
+        let mut modes = Vec::new();
+        for (r, (input, output)) in [(0, 0), (1, 1), (0, 0), (3, 3)].into_iter().enumerate() {
             let (rho, theta) = (0.97 - 0.01 * r as f64, 0.2 + 0.1 * r as f64);
-            let s = 2 * r;
-            set(&mut a, q, s, s, rho * theta.cos());
-            set(&mut a, q, s, s + 1, -rho * theta.sin());
-            set(&mut a, q, s + 1, s, rho * theta.sin());
-            set(&mut a, q, s + 1, s + 1, rho * theta.cos());
-            set(&mut b, N, s, input, 0.3);
-            set(&mut c, q, output, s, 1.0 + r as f64);
-            set(&mut c, q, output, s + 1, -0.5);
+            modes.push(Mode {
+                re: rho * theta.cos(),
+                im: rho * theta.sin(),
+                residue: [0.3 * (1.0 + r as f64), -0.15],
+                input,
+                output,
+            });
         }
-        // A three-state block reading DOF 2 and 3, feeding DOF 2 and 3.
-        for (i, j, v) in [
-            (6, 6, 0.9),
-            (6, 7, 0.1),
-            (7, 7, 0.8),
-            (8, 6, 0.05),
-            (8, 8, 0.7),
-        ] {
-            set(&mut a, q, i, j, v);
+        for (re, residue, input, output) in [(0.9, 0.2, 2, 2), (0.8, -0.1, 2, 3), (0.7, 0.05, 3, 2)]
+        {
+            modes.push(Mode {
+                re,
+                im: 0.0,
+                residue: [residue, 0.0],
+                input,
+                output,
+            });
         }
-        for (i, j, v) in [(6, 2, 0.2), (7, 3, 0.1), (8, 2, -0.1)] {
-            set(&mut b, N, i, j, v);
-        }
-        for (i, j, v) in [(2, 6, 1.0), (3, 7, 2.0), (3, 8, -1.0)] {
-            set(&mut c, q, i, j, v);
-        }
-        (a, b, c, q)
+        ModalFit::new(N, modes).unwrap()
     }
 
     #[test]
@@ -323,30 +327,40 @@ mod tests {
         // (see blocked.rs), so a convolution lane is bitwise its Stepper.
         let (dt, lags) = (0.05, 300);
         let k = kernel(lags, dt);
-        let (a, b, c, q) = fit();
-        let (kernel_shape, qa, qb, qc) = ([lags, N, N], [q, q], [q, N], [N, q]);
-        let state_space = [
-            ArrayView::new(&a, &qa),
-            ArrayView::new(&b, &qb),
-            ArrayView::new(&c, &qc),
-        ];
-        for (scheme, memory_block, fitted) in [
-            (Scheme::newmark(0.25, 0.5).unwrap(), 0, true),
-            (Scheme::generalized_alpha(0.8).unwrap(), 0, true),
-            (Scheme::generalized_alpha(0.8).unwrap(), 0, false),
-            (Scheme::newmark(0.25, 0.5).unwrap(), 7, false),
+        let kernel_shape = [lags, N, N];
+        let kernel = ArrayView::new(&k, &kernel_shape);
+        let blocked = MemoryEvaluation::Blocked(NonZeroUsize::new(7).unwrap());
+        for (scheme, evaluation, fitted) in [
+            (
+                Scheme::newmark(0.25, 0.5).unwrap(),
+                MemoryEvaluation::Automatic,
+                true,
+            ),
+            (
+                Scheme::generalized_alpha(0.8).unwrap(),
+                MemoryEvaluation::Automatic,
+                true,
+            ),
+            (
+                Scheme::generalized_alpha(0.8).unwrap(),
+                MemoryEvaluation::Automatic,
+                false,
+            ),
+            (Scheme::newmark(0.25, 0.5).unwrap(), blocked, false),
         ] {
+            let radiation = match fitted {
+                true => RadiationInputs::StateSpace { kernel, fit: fit() },
+                false => RadiationInputs::Convolution { kernel, evaluation },
+            };
             let inputs = ModelInputs {
                 mass: ArrayView::new(&MASS, &SQUARE),
                 stiffness: ArrayView::new(&STIFFNESS, &SQUARE),
                 dt,
                 damping: None,
-                kernel: Some(ArrayView::new(&k, &kernel_shape)),
+                radiation,
                 output_displacement: None,
                 output_velocity: None,
                 scheme,
-                memory_block,
-                state_space: fitted.then_some(state_space),
             };
             let model = Model::new(&inputs).unwrap();
             let force = |step: usize, s: usize, i: usize| {
@@ -364,7 +378,8 @@ mod tests {
             let mut steppers: Vec<Stepper> = (0..GROUP)
                 .map(|s| {
                     let f0: Vec<f64> = (0..N).map(|i| force(0, s, i)).collect();
-                    Stepper::new(&model.system(), scheme, &zeros, &zeros, &f0).unwrap()
+                    let implicit = scheme.implicit().unwrap();
+                    Stepper::new(&model.system(), implicit, &zeros, &zeros, &f0).unwrap()
                 })
                 .collect();
             for step in 1..700 {
@@ -377,7 +392,7 @@ mod tests {
                         let got = (group.displacement()[i].0[s], group.velocity()[i].0[s]);
                         let want = (stepper.displacement()[i], stepper.velocity()[i]);
                         let context = format!(
-                            "{scheme:?} block {memory_block} fitted {fitted} step {step} seed {s} DOF {i}"
+                            "{scheme:?} {evaluation:?} fitted {fitted} step {step} seed {s} DOF {i}"
                         );
                         if fitted {
                             for (got, want) in [(got.0, want.0), (got.1, want.1)] {

@@ -24,9 +24,32 @@
 //!   (`partitioned.rs`): per step about `4 n^2 L / b` multiply-adds for
 //!   partitions of `b` lags instead of `n^2 L`.
 
+use std::num::NonZeroUsize;
+
 use crate::blocked::BlockedSum;
 use crate::partitioned::PartitionedFft;
-pub use crate::state_space::{StateSpaceMemory, StateSpaceView};
+pub use crate::state_space::{ModalFit, Mode, StateSpaceMemory};
+
+/// How a model asks for its convolution to be evaluated. Every evaluation
+/// gives the same sum to round-off; only the cost differs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MemoryEvaluation {
+    /// Chosen from the memory length ([`Evaluation::automatic`]).
+    Automatic,
+    /// The blocked direct sum over all lags in blocks of this many steps
+    /// ([`Evaluation::Blocked`]; 1 is one kernel pass per step).
+    Blocked(NonZeroUsize),
+}
+
+impl MemoryEvaluation {
+    /// The evaluation of a memory of `n_lags` samples.
+    pub fn plan(self, n_lags: usize) -> Evaluation {
+        match self {
+            MemoryEvaluation::Automatic => Evaluation::automatic(n_lags),
+            MemoryEvaluation::Blocked(block) => Evaluation::Blocked(block.get()),
+        }
+    }
+}
 
 /// How the history sum is evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -351,29 +374,29 @@ impl MemoryConvolution {
     }
 }
 
-/// The stepper's radiation memory: the exact convolution or a state-space fit
+/// The radiation memory of a run: the exact convolution or a state-space fit
 /// (made once per run, so the variants' sizes do not matter).
 #[derive(Debug, Clone)]
 #[allow(clippy::large_enum_variant)]
-pub enum Radiation {
+pub enum Memory {
     Convolution(MemoryConvolution),
     StateSpace(StateSpaceMemory),
 }
 
-impl Radiation {
+impl Memory {
     /// The history part of the memory force at the next step.
     pub fn history(&mut self, out: &mut [f64]) {
         match self {
-            Radiation::Convolution(m) => m.history(out),
-            Radiation::StateSpace(m) => m.history(out),
+            Memory::Convolution(m) => m.history(out),
+            Memory::StateSpace(m) => m.history(out),
         }
     }
 
     /// Records the velocity of the step just taken.
     pub fn push(&mut self, v: &[f64]) {
         match self {
-            Radiation::Convolution(m) => m.push(v),
-            Radiation::StateSpace(m) => m.push(v),
+            Memory::Convolution(m) => m.push(v),
+            Memory::StateSpace(m) => m.push(v),
         }
     }
 }
@@ -550,20 +573,22 @@ mod tests {
 
     #[test]
     fn an_exponential_kernel_is_an_exact_one_state_model() {
-        // dt K_k = dt c exp(-a k dt) = C A^(k-1) B with A = exp(-a dt), B = dt c exp(-a dt), C = 1.
+        // dt K_k = dt c exp(-a k dt) = C A^(k-1) B with A = exp(-a dt), B = 1, C = dt c exp(-a dt).
         let (c, a, dt, n_lags) = (2.0, 0.7, 0.05, 400);
         let kernel: Vec<f64> = (0..n_lags)
             .map(|k| c * (-a * k as f64 * dt).exp())
             .collect();
         let decay = (-a * dt).exp();
         let mut exact = MemoryConvolution::with_block(&kernel, n_lags, 1, dt, &[0.0], 1);
-        let fit = StateSpaceView {
-            a: &[decay],
-            b: &[dt * c * decay],
-            c: &[1.0],
-            states: 1,
+        let mode = Mode {
+            re: decay,
+            im: 0.0,
+            residue: [dt * c * decay, 0.0],
+            input: 0,
+            output: 0,
         };
-        let mut fitted = StateSpaceMemory::new(fit, &[0.0]);
+        let fit = ModalFit::new(1, vec![mode]).unwrap();
+        let mut fitted = StateSpaceMemory::new(&fit, &[0.0]);
         for step in 1..300 {
             let v = [((step * 37) % 17) as f64 - 8.0];
             let (mut h1, mut h2) = ([0.0], [0.0]);

@@ -1,17 +1,18 @@
-//! A validated linear model: system matrices, kernel, scheme and output
-//! matrices, shared by single runs ([`crate::Simulation`]) and seed campaigns
+//! A validated linear model, owned: the system matrices, the radiation model,
+//! the scheme and the output matrices, checked once when it is made and
+//! shared by single runs ([`crate::Simulation`]) and seed campaigns
 //! ([`crate::campaign`]).
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
-use crate::memory::StateSpaceView;
+use crate::memory::{MemoryEvaluation, ModalFit};
 use crate::scheme::Scheme;
 use crate::simd::Lanes;
 use crate::sparse::SparseLanes;
 use crate::stepper::System;
 
-/// The parts of a run that do not depend on its forcing, as borrowed row-major arrays.
-#[derive(Debug, Clone, Copy)]
+/// What a model is made of, as borrowed row-major arrays (checked and copied by [`Model::new`]).
+#[derive(Debug, Clone)]
 pub struct ModelInputs<'a> {
     /// `M + A_inf`, `(n, n)`.
     pub mass: ArrayView<'a>,
@@ -21,44 +22,106 @@ pub struct ModelInputs<'a> {
     pub dt: f64,
     /// `B`, `(n, n)`; zero when absent.
     pub damping: Option<ArrayView<'a>>,
-    /// `K`, `(n_lags, n, n)` with `n_lags >= 2`, sampled at `dt` from t = 0.
-    pub kernel: Option<ArrayView<'a>>,
+    /// The radiation memory.
+    pub radiation: RadiationInputs<'a>,
     /// Output matrices of `y = D x + E v`, `(n_out, n)` each; either may be absent.
     pub output_displacement: Option<ArrayView<'a>>,
     pub output_velocity: Option<ArrayView<'a>>,
     /// The time-integration scheme.
     pub scheme: Scheme,
-    /// The memory convolution's evaluation (`0`: chosen from the memory length,
-    /// FFT over the far lags of long memories; `b >= 1`: the blocked direct sum
-    /// in blocks of `b` steps, `1` being one kernel pass per step).
-    pub memory_block: usize,
-    /// `[A (q, q), B (q, n), C (n, q)]` of a state-space fit of the memory
-    /// (`C A^(k-1) B ~ dt K_k`) used instead of the convolution; needs `kernel`
-    /// for `K_0`.
-    pub state_space: Option<[ArrayView<'a>; 3]>,
 }
 
-/// [`ModelInputs`] checked: every shape, value and parameter.
+/// The radiation memory of [`ModelInputs`]: the kernel `K`, `(n_lags, n, n)`
+/// with `n_lags >= 2` sampled at `dt` from t = 0, and how its history is taken.
 #[derive(Debug, Clone)]
-pub struct Model<'a> {
-    pub n: usize,
-    pub n_outputs: usize,
-    pub dt: f64,
-    pub scheme: Scheme,
-    memory_block: usize,
-    state_space: Option<StateSpaceView<'a>>,
-    mass: &'a [f64],
-    stiffness: &'a [f64],
-    damping: Vec<f64>,
-    kernel: Option<(&'a [f64], usize)>,
-    /// `D` and `E` of `y = D x + E v`, by their nonzeros.
-    output_displacement: Option<SparseLanes>,
-    output_velocity: Option<SparseLanes>,
+pub enum RadiationInputs<'a> {
+    /// No memory.
+    None,
+    /// The trapezoid convolution of the kernel, evaluated as `evaluation` says.
+    Convolution {
+        kernel: ArrayView<'a>,
+        evaluation: MemoryEvaluation,
+    },
+    /// A state-space fit of the history (`C A^(k-1) B ~ dt K_k`); the kernel
+    /// gives `K_0`, the current-step term.
+    StateSpace {
+        kernel: ArrayView<'a>,
+        fit: ModalFit,
+    },
 }
 
-impl<'a> Model<'a> {
-    /// Checks every input and names the first bad one.
-    pub fn new(inputs: &ModelInputs<'a>) -> Result<Self> {
+/// A memory kernel, row-major `(lags, n, n)`, `lags >= 2`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kernel {
+    pub(crate) data: Vec<f64>,
+    pub(crate) lags: usize,
+}
+
+impl Kernel {
+    /// The samples, row-major `(lags, n, n)`.
+    pub fn data(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// Number of samples, `K_0` included.
+    pub fn lags(&self) -> usize {
+        self.lags
+    }
+}
+
+/// The radiation memory of a [`Model`] (see [`RadiationInputs`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Radiation {
+    None,
+    Convolution {
+        kernel: Kernel,
+        evaluation: MemoryEvaluation,
+    },
+    StateSpace {
+        kernel: Kernel,
+        fit: ModalFit,
+    },
+}
+
+impl Radiation {
+    /// The kernel, if there is a memory.
+    pub fn kernel(&self) -> Option<&Kernel> {
+        match self {
+            Radiation::None => None,
+            Radiation::Convolution { kernel, .. } | Radiation::StateSpace { kernel, .. } => {
+                Some(kernel)
+            }
+        }
+    }
+}
+
+/// One output matrix, `(n_outputs, n)`: as given, and by its nonzeros.
+#[derive(Debug, Clone)]
+struct OutputMatrix {
+    dense: Vec<f64>,
+    sparse: SparseLanes,
+}
+
+/// [`ModelInputs`] checked (every shape, value and parameter) and owned.
+#[derive(Debug, Clone)]
+pub struct Model {
+    n: usize,
+    n_outputs: usize,
+    dt: f64,
+    scheme: Scheme,
+    mass: Vec<f64>,
+    stiffness: Vec<f64>,
+    /// Zeros when none was given.
+    damping: Vec<f64>,
+    radiation: Radiation,
+    /// `D` and `E` of `y = D x + E v`.
+    output_displacement: Option<OutputMatrix>,
+    output_velocity: Option<OutputMatrix>,
+}
+
+impl Model {
+    /// Checks every input, names the first bad one, and keeps a copy of each.
+    pub fn new(inputs: &ModelInputs<'_>) -> Result<Self> {
         let mass = inputs.mass;
         if mass.shape.len() != 2 || mass.shape[0] != mass.shape[1] || mass.shape[0] == 0 {
             return Err(Error::Shape {
@@ -86,24 +149,49 @@ impl<'a> Model<'a> {
             }
             None => vec![0.0; n * n],
         };
-        let kernel = match inputs.kernel {
-            Some(k) => {
-                let description = format!("(n_lags, {n}, {n}) with n_lags >= 2");
-                k.check("kernel", &[None, Some(n), Some(n)], &description)?;
-                if k.shape[0] < 2 {
+        let kernel = |k: ArrayView<'_>| -> Result<Kernel> {
+            let description = format!("(n_lags, {n}, {n}) with n_lags >= 2");
+            k.check("kernel", &[None, Some(n), Some(n)], &description)?;
+            if k.shape[0] < 2 {
+                return Err(Error::Shape {
+                    argument: "kernel",
+                    expected: description,
+                    found: k.shape.to_vec(),
+                });
+            }
+            Ok(Kernel {
+                data: k.data.to_vec(),
+                lags: k.shape[0],
+            })
+        };
+        let radiation = match &inputs.radiation {
+            RadiationInputs::None => Radiation::None,
+            RadiationInputs::Convolution {
+                kernel: k,
+                evaluation,
+            } => Radiation::Convolution {
+                kernel: kernel(*k)?,
+                evaluation: *evaluation,
+            },
+            RadiationInputs::StateSpace { kernel: k, fit } => {
+                let kernel = kernel(*k)?;
+                if fit.dofs() != n {
+                    let q = fit.states();
                     return Err(Error::Shape {
-                        argument: "kernel",
-                        expected: description,
-                        found: k.shape.to_vec(),
+                        argument: "state_space_b",
+                        expected: format!("({q}, {n}), a column per DOF of the model"),
+                        found: vec![q, fit.dofs()],
                     });
                 }
-                Some((k.data, k.shape[0]))
+                Radiation::StateSpace {
+                    kernel,
+                    fit: fit.clone(),
+                }
             }
-            None => None,
         };
         let mut n_outputs = None;
         let mut output_matrix =
-            |view: Option<ArrayView<'a>>, name: &'static str| -> Result<Option<SparseLanes>> {
+            |view: Option<ArrayView<'_>>, name: &'static str| -> Result<Option<OutputMatrix>> {
                 let Some(d) = view else { return Ok(None) };
                 let rows = *n_outputs.get_or_insert(d.shape.first().copied().unwrap_or(0));
                 d.check(
@@ -111,30 +199,11 @@ impl<'a> Model<'a> {
                     &[Some(rows), Some(n)],
                     &format!("(n_outputs, {n}), n_outputs the same for both output matrices"),
                 )?;
-                Ok(Some(SparseLanes::new(d.data, n)))
+                Ok(Some(OutputMatrix {
+                    dense: d.data.to_vec(),
+                    sparse: SparseLanes::new(d.data, n),
+                }))
             };
-        let state_space = match inputs.state_space {
-            None => None,
-            Some([a, b, c]) => {
-                if kernel.is_none() {
-                    return Err(Error::Shape {
-                        argument: "kernel",
-                        expected: "given with state_space (it supplies K_0)".into(),
-                        found: vec![],
-                    });
-                }
-                let q = a.shape.first().copied().unwrap_or(0);
-                a.check("state_space_a", &[Some(q), Some(q)], "(q, q)")?;
-                b.check("state_space_b", &[Some(q), Some(n)], &format!("({q}, {n})"))?;
-                c.check("state_space_c", &[Some(n), Some(q)], &format!("({n}, {q})"))?;
-                Some(StateSpaceView {
-                    a: a.data,
-                    b: b.data,
-                    c: c.data,
-                    states: q,
-                })
-            }
-        };
         let output_displacement = output_matrix(inputs.output_displacement, "output_displacement")?;
         let output_velocity = output_matrix(inputs.output_velocity, "output_velocity")?;
         Ok(Self {
@@ -142,27 +211,71 @@ impl<'a> Model<'a> {
             n_outputs: n_outputs.unwrap_or(0),
             dt: inputs.dt,
             scheme: inputs.scheme,
-            memory_block: inputs.memory_block,
-            state_space,
-            mass: mass.data,
-            stiffness: inputs.stiffness.data,
+            mass: mass.data.to_vec(),
+            stiffness: inputs.stiffness.data.to_vec(),
             damping,
-            kernel,
+            radiation,
             output_displacement,
             output_velocity,
         })
     }
 
+    /// Number of degrees of freedom.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of outputs (0 without output matrices).
+    pub fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn scheme(&self) -> Scheme {
+        self.scheme
+    }
+
+    /// `M + A_inf`, row-major `(n, n)`.
+    pub fn mass(&self) -> &[f64] {
+        &self.mass
+    }
+
+    /// `C`, row-major `(n, n)`.
+    pub fn stiffness(&self) -> &[f64] {
+        &self.stiffness
+    }
+
+    /// `B`, row-major `(n, n)` (zeros when none was given).
+    pub fn damping(&self) -> &[f64] {
+        &self.damping
+    }
+
+    pub fn radiation(&self) -> &Radiation {
+        &self.radiation
+    }
+
+    /// `D`, row-major `(n_outputs, n)`, if given.
+    pub fn output_displacement(&self) -> Option<&[f64]> {
+        self.output_displacement.as_ref().map(|m| &m.dense[..])
+    }
+
+    /// `E`, row-major `(n_outputs, n)`, if given.
+    pub fn output_velocity(&self) -> Option<&[f64]> {
+        self.output_velocity.as_ref().map(|m| &m.dense[..])
+    }
+
     /// The matrices as the stepper takes them.
-    pub fn system(&self) -> System<'_> {
+    pub(crate) fn system(&self) -> System<'_> {
         System {
             n: self.n,
-            mass: self.mass,
+            mass: &self.mass,
             damping: &self.damping,
-            stiffness: self.stiffness,
-            kernel: self.kernel,
-            memory_block: self.memory_block,
-            state_space: self.state_space,
+            stiffness: &self.stiffness,
+            radiation: &self.radiation,
             dt: self.dt,
         }
     }
@@ -173,7 +286,7 @@ impl<'a> Model<'a> {
         y.fill(0.0);
         for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
             if let Some(m) = matrix {
-                m.add_product(state, y);
+                m.sparse.add_product(state, y);
             }
         }
     }
@@ -190,7 +303,7 @@ impl<'a> Model<'a> {
         y.fill(Lanes::ZERO);
         for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
             if let Some(m) = matrix {
-                m.add_product_across(state, y);
+                m.sparse.add_product_across(state, y);
             }
         }
     }

@@ -1,22 +1,21 @@
-//! A whole run: validated inputs, the stepper, and what is recorded of it.
+//! A whole run of a model: its forcing and start, the stepper, and what is
+//! recorded of it.
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::explicit::Rk4;
-use crate::model::{Model, ModelInputs};
+use crate::model::Model;
 use crate::stepper::Stepper;
 
-/// Everything a run needs, as borrowed row-major arrays (checked by [`Simulation::new`]).
+/// What a run of a model needs besides it, as borrowed row-major arrays
+/// (checked by [`Simulation::new`]).
 #[derive(Debug, Clone, Copy)]
-pub struct Inputs<'a> {
-    /// The system, kernel, scheme and output matrices.
-    pub model: ModelInputs<'a>,
+pub struct RunInputs<'a> {
     /// External force sampled at `t_k = k dt`, `(n_steps, n)`; its rows set the run length.
     pub force: ArrayView<'a>,
-    /// With it, the run is stepped by WEC-Sim's explicit RK4 ([`crate::explicit`])
-    /// instead of the model's scheme: the force at the midpoints `t_k + dt/2`,
-    /// `(n_steps - 1, n)`.
-    pub rk4_midpoint_force: Option<ArrayView<'a>>,
+    /// The force at the midpoints `t_k + dt/2`, `(n_steps - 1, n)`, which
+    /// [`crate::Scheme::Rk4`] needs and the other schemes do not take.
+    pub force_midpoint: Option<ArrayView<'a>>,
     /// Initial displacement and velocity, `(n,)`; zero when absent.
     pub x0: Option<ArrayView<'a>>,
     pub v0: Option<ArrayView<'a>>,
@@ -37,17 +36,17 @@ pub struct Record {
     pub n_outputs: usize,
 }
 
-/// The stepping of a run: the model's implicit scheme, or RK4 with its midpoint forces.
+/// The stepping of a run: an implicit scheme, or RK4 with its midpoint forces.
 enum Integrator<'a> {
     Implicit(Stepper),
-    Rk4(Rk4, &'a [f64]),
+    Rk4 { stepper: Rk4, midpoint: &'a [f64] },
 }
 
 impl Integrator<'_> {
     fn step_index(&self) -> usize {
         match self {
             Integrator::Implicit(s) => s.step_index(),
-            Integrator::Rk4(s, _) => s.step_index(),
+            Integrator::Rk4 { stepper, .. } => stepper.step_index(),
         }
     }
 
@@ -55,7 +54,9 @@ impl Integrator<'_> {
     fn states(&self) -> [&[f64]; 3] {
         match self {
             Integrator::Implicit(s) => [s.displacement(), s.velocity(), s.acceleration()],
-            Integrator::Rk4(s, _) => [s.displacement(), s.velocity(), s.acceleration()],
+            Integrator::Rk4 { stepper: s, .. } => {
+                [s.displacement(), s.velocity(), s.acceleration()]
+            }
         }
     }
 
@@ -65,7 +66,9 @@ impl Integrator<'_> {
         let f_next = &force[next * n..(next + 1) * n];
         match self {
             Integrator::Implicit(s) => s.step(f_next),
-            Integrator::Rk4(s, midpoint) => s.step(&midpoint[(next - 1) * n..next * n], f_next),
+            Integrator::Rk4 { stepper, midpoint } => {
+                stepper.step(&midpoint[(next - 1) * n..next * n], f_next)
+            }
         }
     }
 }
@@ -78,15 +81,14 @@ pub struct Simulation<'a> {
     n: usize,
     n_steps: usize,
     store_states: bool,
-    model: Model<'a>,
+    model: &'a Model,
     record: Record,
 }
 
 impl<'a> Simulation<'a> {
     /// Checks every input, names the first bad one, and sets up the stepper at t = 0.
-    pub fn new(inputs: &Inputs<'a>) -> Result<Self> {
-        let model = Model::new(&inputs.model)?;
-        let n = model.n;
+    pub fn new(model: &'a Model, inputs: &RunInputs<'a>) -> Result<Self> {
+        let n = model.n();
         let description = format!("(n_steps, {n}) with n_steps >= 1");
         inputs
             .force
@@ -111,21 +113,30 @@ impl<'a> Simulation<'a> {
         let x0 = vector(inputs.x0, "x0")?;
         let v0 = vector(inputs.v0, "v0")?;
         let f0 = &inputs.force.data[..n];
-        let stepper = match inputs.rk4_midpoint_force {
-            None => {
-                Integrator::Implicit(Stepper::new(&model.system(), model.scheme, &x0, &v0, f0)?)
+        let stepper = match (model.scheme().implicit(), inputs.force_midpoint) {
+            (Some(scheme), None) => {
+                Integrator::Implicit(Stepper::new(&model.system(), scheme, &x0, &v0, f0)?)
             }
-            Some(midpoint) => {
+            (None, Some(midpoint)) => {
                 let rows = n_steps - 1;
                 midpoint.check(
                     "force_midpoint",
                     &[Some(rows), Some(n)],
                     &format!("({rows}, {n}), one row per step (n_steps - 1 of force)"),
                 )?;
-                Integrator::Rk4(Rk4::new(&model.system(), &x0, &v0, f0)?, midpoint.data)
+                Integrator::Rk4 {
+                    stepper: Rk4::new(&model.system(), &x0, &v0, f0)?,
+                    midpoint: midpoint.data,
+                }
+            }
+            _ => {
+                return Err(Error::Scheme {
+                    argument: "force_midpoint",
+                    reason: "(the force at t_k + dt/2) is needed by scheme \"rk4\" and only by it",
+                });
             }
         };
-        let n_outputs = model.n_outputs;
+        let n_outputs = model.n_outputs();
         let states = if inputs.store_states { n_steps * n } else { 0 };
         let mut simulation = Self {
             stepper,

@@ -1,201 +1,133 @@
 //! The memory integral's history as a discrete state-space model fitted to the
 //! kernel (see `vlfs.hydro.statespace`): `h_{n+1} = C z_n`,
-//! `z_n = A z_{n-1} + B v_n`, with `C A^(k-1) B ~ dt K_k`.
-//!
-//! A fit is usually block-diagonal (one realisation per kernel entry or DOF
-//! group, often in modal form with 1 x 1 and 2 x 2 blocks), so `A` is split
-//! into the connected components of its nonzero pattern and each block keeps
-//! only the inputs its rows of `B` read and the outputs its columns of `C`
-//! feed. Blocks of one or two states with one input and one output (the modal
-//! form of a per-entry fit) are grouped by channel (input, output), one channel
-//! a lane in groups of [`LANES`], and stepped in the widest SIMD the processor
-//! has, each lane summing its channel's history; others on their own. A step costs the
-//! nonzeros of the blocks, whatever the memory length.
+//! `z_n = A z_{n-1} + B v_n`, with `C A^(k-1) B ~ dt K_k`, in real modal form
+//! ([`ModalFit`]): each mode one real pole or one damped rotation (a complex
+//! pole pair), driven by one input DOF and read by one output DOF. Modes with
+//! the same input and output form a channel; the channels are stepped one a
+//! lane in groups of [`LANES`], in the widest SIMD the processor has, each
+//! lane summing its channel's history. A step costs about 3.5 multiply-adds a
+//! state, whatever the memory length.
 //!
 //! A lock-step seed group ([`crate::lockstep`]) has the same modes with lanes
 //! across its seeds instead ([`SeedStateSpace`]): a mode's coefficients are
-//! broadcast once for all the seeds' states, and the damped rotations, nearly
-//! all of a fit, are stepped a pass of several steps at a time
-//! ([`SeedRotations`]), so a lane equals the one-seed memory to round-off.
+//! broadcast once for all the seeds' states, and the rotations are stepped a
+//! pass of several steps at a time ([`SeedRotations`]), so a lane equals the
+//! one-seed memory to round-off.
 
 use std::collections::HashMap;
 
+use crate::error::{Error, Result};
 use crate::simd::{LANES, Lanes};
 
-/// Borrowed matrices of a state-space fit: `a` (q x q), `b` (q x n), `c` (n x q), row-major.
-#[derive(Debug, Clone, Copy)]
-pub struct StateSpaceView<'a> {
-    pub a: &'a [f64],
-    pub b: &'a [f64],
-    pub c: &'a [f64],
-    pub states: usize,
+/// A state-space fit of the memory's history on `dofs` DOFs, as its modes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalFit {
+    dofs: usize,
+    modes: Vec<Mode>,
 }
 
-/// One diagonal block of `A` with its rows of `B` and columns of `C`, dense.
-#[derive(Debug, Clone)]
-struct Block {
-    states: usize,
-    a: Vec<f64>,
-    inputs: Vec<usize>,
-    b: Vec<f64>,
-    outputs: Vec<usize>,
-    c: Vec<f64>,
-    z: Vec<f64>,
-    next: Vec<f64>,
+/// One mode of a [`ModalFit`]: the real pole `re` (`im = 0`, one state) or the
+/// pair `re +/- i im` (two states, `z <- [[re, -im], [im, re]] z`), its input
+/// DOF's velocity added to its first state, `z_1 += v_input`, and its output
+/// DOF's history reading `residue[0] z_1 + residue[1] z_2` (a real pole's
+/// second state stays zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mode {
+    pub re: f64,
+    pub im: f64,
+    pub residue: [f64; 2],
+    pub input: usize,
+    pub output: usize,
 }
 
-impl Block {
-    fn new(fit: &StateSpaceView<'_>, n: usize, rows: &[usize]) -> Self {
-        let q = fit.states;
-        let inputs: Vec<usize> = (0..n)
-            .filter(|&j| rows.iter().any(|&r| fit.b[r * n + j] != 0.0))
-            .collect();
-        let outputs: Vec<usize> = (0..n)
-            .filter(|&i| rows.iter().any(|&r| fit.c[i * q + r] != 0.0))
-            .collect();
-        let pick = |m: &[f64], stride: usize, is: &[usize], js: &[usize]| -> Vec<f64> {
-            is.iter()
-                .flat_map(|&i| js.iter().map(move |&j| m[i * stride + j]))
-                .collect()
-        };
-        Self {
-            states: rows.len(),
-            a: pick(fit.a, q, rows, rows),
-            b: pick(fit.b, n, rows, &inputs),
-            c: pick(fit.c, q, &outputs, rows),
-            inputs,
-            outputs,
-            z: vec![0.0; rows.len()],
-            next: vec![0.0; rows.len()],
-        }
-    }
-
-    fn push(&mut self, v: &[f64]) {
-        let (q, m) = (self.states, self.inputs.len());
-        for r in 0..q {
-            let from_state: f64 = self.a[r * q..(r + 1) * q]
-                .iter()
-                .zip(&self.z)
-                .map(|(a, z)| a * z)
-                .sum();
-            let from_input: f64 = self.b[r * m..(r + 1) * m]
-                .iter()
-                .zip(&self.inputs)
-                .map(|(b, &j)| b * v[j])
-                .sum();
-            self.next[r] = from_state + from_input;
-        }
-        std::mem::swap(&mut self.z, &mut self.next);
-    }
-
-    fn add_history(&self, out: &mut [f64]) {
-        let q = self.states;
-        for (row, &i) in self.c.chunks_exact(q).zip(&self.outputs) {
-            out[i] += row.iter().zip(&self.z).map(|(c, z)| c * z).sum::<f64>();
-        }
-    }
-}
-
-/// Connected components of the nonzero pattern of the `q x q` matrix `a`,
-/// each sorted, in order of their first state: one pass over `a` in memory
-/// order (union-find), so a fit of thousands of states splits in milliseconds.
-fn diagonal_blocks(a: &[f64], q: usize) -> Vec<Vec<usize>> {
-    fn root(parent: &mut [usize], mut r: usize) -> usize {
-        while parent[r] != r {
-            parent[r] = parent[parent[r]];
-            r = parent[r];
-        }
-        r
-    }
-    let mut parent: Vec<usize> = (0..q).collect();
-    for (r, row) in a.chunks_exact(q.max(1)).enumerate() {
-        for (s, &value) in row.iter().enumerate() {
-            if value != 0.0 {
-                let (x, y) = (root(&mut parent, r), root(&mut parent, s));
-                // The smaller state is the root, so a block's root is its first state.
-                parent[x.max(y)] = x.min(y);
+impl ModalFit {
+    /// Checks that every mode is finite and its DOFs below `dofs`, naming the first that is not.
+    pub fn new(dofs: usize, modes: Vec<Mode>) -> Result<Self> {
+        for (k, mode) in modes.iter().enumerate() {
+            let values = [mode.re, mode.im, mode.residue[0], mode.residue[1]];
+            if let Some(&value) = values.iter().find(|v| !v.is_finite()) {
+                return Err(Error::NonFinite {
+                    argument: "state_space",
+                    index: vec![k],
+                    value,
+                });
+            }
+            if let Some(&dof) = [mode.input, mode.output].iter().find(|&&d| d >= dofs) {
+                return Err(Error::Parameter {
+                    argument: "state_space",
+                    expected: "modes whose input and output DOFs are DOFs of the fit",
+                    value: dof as f64,
+                });
             }
         }
+        Ok(Self { dofs, modes })
     }
-    let mut index = vec![usize::MAX; q];
-    let mut blocks: Vec<Vec<usize>> = Vec::new();
-    for r in 0..q {
-        let top = root(&mut parent, r);
-        if index[top] == usize::MAX {
-            index[top] = blocks.len();
-            blocks.push(Vec::new());
-        }
-        blocks[index[top]].push(r);
+
+    /// Number of DOFs (the columns of the fit's `B`, the rows of its `C`).
+    pub fn dofs(&self) -> usize {
+        self.dofs
     }
-    blocks
+
+    pub fn modes(&self) -> &[Mode] {
+        &self.modes
+    }
+
+    /// Number of states: one a real pole, two a pair.
+    pub fn states(&self) -> usize {
+        self.modes
+            .iter()
+            .map(|m| if m.im == 0.0 { 1 } else { 2 })
+            .sum()
+    }
 }
 
-/// A block of at most two states with one input and one output:
-/// `z <- [[a11, a12], [a21, a22]] z + [b1, b2] v_input`, `h_output += c1 z1 + c2 z2`
-/// (a one-state block has zeros for its second state).
-#[derive(Debug, Clone, Copy)]
-struct Mode {
-    /// `[a11, a12, a21, a22, b1, b2, c1, c2]`.
-    coefficients: [f64; 8],
+/// Coefficients of a mode as it is stepped, `[re, im, residue_1, residue_2]`
+/// (the rotation `[[a11, -a21], [a21, a11]]`, then the output row).
+const ROTATION: usize = 4;
+
+/// The modes of one input and one output.
+struct Channel {
     input: usize,
     output: usize,
+    modes: Vec<[f64; ROTATION]>,
 }
 
-impl Mode {
-    /// `block` as a mode, if it has this shape.
-    fn of(block: &Block) -> Option<Self> {
-        let q = block.states;
-        if q > 2 || block.inputs.len() != 1 || block.outputs.len() != 1 {
-            return None;
+/// The modes of each channel (same input and output), channels in order of
+/// first appearance, then those with most modes first (a stable sort).
+fn channels(modes: &[Mode]) -> Vec<Channel> {
+    let mut channels: Vec<Channel> = Vec::new();
+    for mode in modes {
+        let coefficients = [mode.re, mode.im, mode.residue[0], mode.residue[1]];
+        match channels
+            .iter_mut()
+            .find(|c| (c.input, c.output) == (mode.input, mode.output))
+        {
+            Some(channel) => channel.modes.push(coefficients),
+            None => channels.push(Channel {
+                input: mode.input,
+                output: mode.output,
+                modes: vec![coefficients],
+            }),
         }
-        let at = |m: &[f64], i: usize| if i < m.len() { m[i] } else { 0.0 };
-        let a = if q == 2 {
-            [block.a[0], block.a[1], block.a[2], block.a[3]]
-        } else {
-            [block.a[0], 0.0, 0.0, 0.0]
-        };
-        Some(Self {
-            coefficients: [
-                a[0],
-                a[1],
-                a[2],
-                a[3],
-                block.b[0],
-                at(&block.b, 1),
-                block.c[0],
-                at(&block.c, 1),
-            ],
-            input: block.inputs[0],
-            output: block.outputs[0],
-        })
     }
-
-    /// `[a11, a21, b1, c1, c2]` if the mode is a damped rotation,
-    /// `a = [[a11, -a21], [a21, a11]]`, `b2 = 0` (the modal form of a complex
-    /// pole pair, and a one-state mode: its second state stays zero).
-    fn rotation(&self) -> Option<[f64; 5]> {
-        let [a11, a12, a21, a22, b1, b2, c1, c2] = self.coefficients;
-        let one_state = a12 == 0.0 && a21 == 0.0 && a22 == 0.0 && c2 == 0.0;
-        let turning = a11 == a22 && a12 == -a21;
-        (b2 == 0.0 && (one_state || turning)).then_some([a11, a21, b1, c1, c2])
-    }
+    channels.sort_by_key(|c| std::cmp::Reverse(c.modes.len()));
+    channels
 }
 
-/// Modes of `K` coefficients (the last two `c1, c2`) stepped [`LANES`] at a
-/// time. Modes with the same input and output form a channel; the channels,
-/// most modes first, are dealt into groups of [`LANES`], one a lane, and a
-/// group stores its channels' modes row by row (a channel short of modes
-/// padded with zero ones, which stay zero). A row is then one vector
-/// operation per coefficient, the input is one gathered vector per group, and
-/// each lane sums its channel's history in a register while the states are
-/// updated; only the channel sums are scattered to the outputs. A step reads
-/// the coefficients once, in order.
+/// The modes stepped [`LANES`] at a time: the channels, most modes first, are
+/// dealt into groups of [`LANES`], one a lane, and a group stores its
+/// channels' modes row by row (a channel short of modes padded with zero
+/// ones, which stay zero). A row is then one vector operation per
+/// coefficient, the input is one gathered vector per group, and each lane
+/// sums its channel's history in a register while the states are updated;
+/// only the channel sums are scattered to the outputs. A step reads the
+/// coefficients once, in order.
 #[derive(Debug, Clone)]
-struct Groups<const K: usize> {
+struct Groups {
     /// Per group: its number of rows (the modes of its first channel).
     rows: Vec<usize>,
     /// Per group and row, lane-wise.
-    coefficients: Vec<[Lanes; K]>,
+    coefficients: Vec<[Lanes; ROTATION]>,
     /// Per group and row, lane-wise: `[z1, z2]`.
     state: Vec<[Lanes; 2]>,
     /// Per lane (channel): input and output (zero on the padding lanes).
@@ -207,37 +139,8 @@ struct Groups<const K: usize> {
     history: Vec<f64>,
 }
 
-/// The modes of each channel (same input and output), channels in order of
-/// first appearance, then those with most modes first (a stable sort).
-fn channels<const K: usize>(modes: &[Coefficients<K>]) -> Vec<Channel<K>> {
-    let mut channels: Vec<Channel<K>> = Vec::new();
-    for &(coefficients, input, output) in modes {
-        match channels
-            .iter_mut()
-            .find(|c| (c.input, c.output) == (input, output))
-        {
-            Some(channel) => channel.modes.push(coefficients),
-            None => channels.push(Channel {
-                input,
-                output,
-                modes: vec![coefficients],
-            }),
-        }
-    }
-    channels.sort_by_key(|c| std::cmp::Reverse(c.modes.len()));
-    channels
-}
-
-/// The modes of one input and one output.
-struct Channel<const K: usize> {
-    input: usize,
-    output: usize,
-    modes: Vec<[f64; K]>,
-}
-
-impl<const K: usize> Groups<K> {
-    /// From `(coefficients, input, output)` per mode.
-    fn new(modes: &[Coefficients<K>]) -> Self {
+impl Groups {
+    fn new(modes: &[Mode]) -> Self {
         let channels = channels(modes);
         let mut groups = Self {
             rows: Vec::new(),
@@ -252,7 +155,7 @@ impl<const K: usize> Groups<K> {
             let rows = group[0].modes.len();
             groups.rows.push(rows);
             for r in 0..rows {
-                let mut row = [Lanes::ZERO; K];
+                let mut row = [Lanes::ZERO; ROTATION];
                 for (l, channel) in group.iter().enumerate() {
                     if let Some(mode) = channel.modes.get(r) {
                         for (k, &value) in mode.iter().enumerate() {
@@ -273,10 +176,10 @@ impl<const K: usize> Groups<K> {
         groups
     }
 
-    /// `z <- update(coefficients, z, u)` (`u` the inputs), and each channel's
-    /// history from the new states.
+    /// `z <- A z + e1 u` (`u` the inputs), and each channel's history from
+    /// the new states. Call it inside [`crate::simd::widest`].
     #[inline(always)]
-    fn push(&mut self, v: &[f64], update: impl Fn(&[Lanes; K], [Lanes; 2], Lanes) -> [Lanes; 2]) {
+    fn push(&mut self, v: &[f64]) {
         let mut at = 0;
         let lanes = self
             .input
@@ -286,9 +189,10 @@ impl<const K: usize> Groups<K> {
             let u = Lanes(std::array::from_fn(|l| v[input[l]]));
             let mut sum = Lanes::ZERO;
             let states = &mut self.state[at..at + rows];
-            for (row, z) in self.coefficients[at..at + rows].iter().zip(states) {
-                let [z1, z2] = update(row, *z, u);
-                sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
+            for (&[a11, a21, c1, c2], z) in self.coefficients[at..at + rows].iter().zip(states) {
+                let [x1, x2] = *z;
+                let (z1, z2) = (a11 * x1 - a21 * x2 + u, a21 * x1 + a11 * x2);
+                sum = sum + (c1 * z1 + c2 * z2);
                 *z = [z1, z2];
             }
             history.copy_from_slice(&sum.0);
@@ -304,111 +208,20 @@ impl<const K: usize> Groups<K> {
     }
 }
 
-/// A damped rotation's step, `z <- [[a11, -a21], [a21, a11]] z + [b1, 0] u`
-/// from its `[a11, a21, b1, c1, c2]`: the same operations as [`general`]'s
-/// (`-a21 x2` is `a12 x2`, and `b2 u` is zero).
-#[inline(always)]
-fn rotate<const W: usize>(
-    &[a11, a21, b1, _, _]: &[Lanes<W>; 5],
-    [x1, x2]: [Lanes<W>; 2],
-    u: Lanes<W>,
-) -> [Lanes<W>; 2] {
-    [a11 * x1 - a21 * x2 + b1 * u, a21 * x1 + a11 * x2]
-}
-
-/// A two-state mode's step, `z <- [[a11, a12], [a21, a22]] z + [b1, b2] u`
-/// from its `[a11, a12, a21, a22, b1, b2, c1, c2]`.
-#[inline(always)]
-fn general<const W: usize>(
-    &[a11, a12, a21, a22, b1, b2, _, _]: &[Lanes<W>; 8],
-    [x1, x2]: [Lanes<W>; 2],
-    u: Lanes<W>,
-) -> [Lanes<W>; 2] {
-    [a11 * x1 + a12 * x2 + b1 * u, a21 * x1 + a22 * x2 + b2 * u]
-}
-
-/// The modes: damped rotations with 5 coefficients a mode (the modal form of
-/// a per-entry fit), any other with 8.
-#[derive(Debug, Clone)]
-struct Modes {
-    count: usize,
-    rotations: Groups<5>,
-    general: Groups<8>,
-}
-
-/// A mode's coefficients, input and output.
-type Coefficients<const K: usize> = ([f64; K], usize, usize);
-
-/// `modes` as damped rotations and the others, each in order.
-fn by_kind(modes: &[Mode]) -> (Vec<Coefficients<5>>, Vec<Coefficients<8>>) {
-    let (mut rotations, mut general) = (Vec::new(), Vec::new());
-    for mode in modes {
-        match mode.rotation() {
-            Some(rotation) => rotations.push((rotation, mode.input, mode.output)),
-            None => general.push((mode.coefficients, mode.input, mode.output)),
-        }
-    }
-    (rotations, general)
-}
-
-/// The diagonal blocks of `fit`'s `A` on `n` inputs: the modes, and the others.
-fn split(fit: &StateSpaceView<'_>, n: usize) -> (Vec<Mode>, Vec<Block>) {
-    let mut modes = Vec::new();
-    let blocks = diagonal_blocks(fit.a, fit.states)
-        .iter()
-        .map(|rows| Block::new(fit, n, rows))
-        .filter(|block| match Mode::of(block) {
-            Some(mode) => {
-                modes.push(mode);
-                false
-            }
-            None => true,
-        })
-        .collect();
-    (modes, blocks)
-}
-
-impl Modes {
-    fn new(modes: &[Mode]) -> Self {
-        let (rotations, general) = by_kind(modes);
-        Self {
-            count: modes.len(),
-            rotations: Groups::new(&rotations),
-            general: Groups::new(&general),
-        }
-    }
-
-    /// `z <- A z + B v`, and each channel's history from the new states.
-    fn push(&mut self, v: &[f64]) {
-        crate::simd::widest(
-            #[inline(always)]
-            || {
-                self.rotations.push(v, rotate);
-                self.general.push(v, general);
-            },
-        );
-    }
-
-    fn add_history(&self, out: &mut [f64]) {
-        self.rotations.add_history(out);
-        self.general.add_history(out);
-    }
-}
-
+/// The state-space memory of one run.
 #[derive(Debug, Clone)]
 pub struct StateSpaceMemory {
-    modes: Modes,
-    blocks: Vec<Block>,
+    modes: Groups,
+    count: usize,
 }
 
 impl StateSpaceMemory {
-    /// From `fit` (`A`, `B`, `C` row-major; the kernel's current-step term
-    /// `dt K_0 / 2` is the stepper's), starting from `v0`.
-    pub fn new(fit: StateSpaceView<'_>, v0: &[f64]) -> Self {
-        let (modes, blocks) = split(&fit, v0.len());
+    /// From `fit` (the kernel's current-step term `dt K_0 / 2` is the
+    /// stepper's), starting from `v0`.
+    pub fn new(fit: &ModalFit, v0: &[f64]) -> Self {
         let mut memory = Self {
-            modes: Modes::new(&modes),
-            blocks,
+            modes: Groups::new(fit.modes()),
+            count: fit.modes().len(),
         };
         // v_0 is the integral's lower end: the trapezoid's half weight, always.
         let half: Vec<f64> = v0.iter().map(|v| 0.5 * v).collect();
@@ -416,99 +229,23 @@ impl StateSpaceMemory {
         memory
     }
 
-    /// Number of one- or two-state single-input single-output blocks stepped
-    /// together, and the sizes of the other diagonal blocks of `A`.
-    pub fn block_sizes(&self) -> (usize, Vec<usize>) {
-        (
-            self.modes.count,
-            self.blocks.iter().map(|b| b.states).collect(),
-        )
+    /// Number of modes.
+    pub fn mode_count(&self) -> usize {
+        self.count
     }
 
     /// `z <- A z + B v`.
     pub fn push(&mut self, v: &[f64]) {
-        self.modes.push(v);
-        self.blocks.iter_mut().for_each(|b| b.push(v));
+        crate::simd::widest(
+            #[inline(always)]
+            || self.modes.push(v),
+        );
     }
 
     /// `out = C z`.
     pub fn history(&mut self, out: &mut [f64]) {
         out.fill(0.0);
         self.modes.add_history(out);
-        self.blocks.iter().for_each(|b| b.add_history(out));
-    }
-}
-
-/// One kind of modes of a lock-step group of `W` seeds ([`crate::lockstep`]),
-/// lanes across the seeds: channel by channel (in the order of [`Groups`]),
-/// each mode's `K` coefficients are broadcast once for all the seeds, and each
-/// lane sums its seed's channel history over the channel's modes in order, so
-/// a lane is bitwise the one-seed [`Groups`] (whose padding modes add zeros).
-#[derive(Debug, Clone)]
-struct SeedGroups<const K: usize, const W: usize> {
-    /// Per channel: input, output and number of modes.
-    channels: Vec<(usize, usize, usize)>,
-    /// The modes' coefficients, channel after channel.
-    coefficients: Vec<[f64; K]>,
-    /// Per mode: `z1` and `z2`, a seed a lane (apart: together as pairs, LLVM
-    /// mixes the two states' lanes in shuffles).
-    first: Vec<Lanes<W>>,
-    second: Vec<Lanes<W>>,
-    /// Per channel: `sum c1 z1 + c2 z2` after the last push.
-    history: Vec<Lanes<W>>,
-}
-
-impl<const K: usize, const W: usize> SeedGroups<K, W> {
-    fn new(modes: &[Coefficients<K>]) -> Self {
-        let channels = channels(modes);
-        Self {
-            history: vec![Lanes::ZERO; channels.len()],
-            first: vec![Lanes::ZERO; modes.len()],
-            second: vec![Lanes::ZERO; modes.len()],
-            coefficients: channels.iter().flat_map(|c| c.modes.clone()).collect(),
-            channels: channels
-                .iter()
-                .map(|c| (c.input, c.output, c.modes.len()))
-                .collect(),
-        }
-    }
-
-    /// As [`Groups::push`], `v` a seed a lane.
-    #[inline(always)]
-    fn push(
-        &mut self,
-        v: &[Lanes<W>],
-        update: impl Fn(&[Lanes<W>; K], [Lanes<W>; 2], Lanes<W>) -> [Lanes<W>; 2],
-    ) {
-        let mut at = 0;
-        for (&(input, _, count), history) in self.channels.iter().zip(&mut self.history) {
-            let u = v[input];
-            let mut sum = Lanes::ZERO;
-            let modes = self.coefficients[at..at + count].iter();
-            let states = self.first[at..at + count]
-                .iter_mut()
-                .zip(&mut self.second[at..at + count]);
-            for (row, (x1, x2)) in modes.zip(states) {
-                let row: [Lanes<W>; K] = std::array::from_fn(|k| {
-                    // SAFETY: a read of a valid `f64`. Read one by one, the
-                    // coefficients are broadcast; loaded together, LLVM pairs
-                    // neighbours across the two states' lanes in shuffles.
-                    Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) })
-                });
-                let [z1, z2] = update(&row, [*x1, *x2], u);
-                sum = sum + (row[K - 2] * z1 + row[K - 1] * z2);
-                (*x1, *x2) = (z1, z2);
-            }
-            *history = sum;
-            at += count;
-        }
-    }
-
-    #[inline(always)]
-    fn add_history(&self, out: &mut [Lanes<W>]) {
-        for (&(_, output, _), &h) in self.channels.iter().zip(&self.history) {
-            out[output] = out[output] + h;
-        }
     }
 }
 
@@ -516,7 +253,7 @@ impl<const K: usize, const W: usize> SeedGroups<K, W> {
 const PASS: usize = 8;
 /// A blocked rotation's coefficients: `A^PASS` as `[p11, p21, -p21]`, the
 /// input columns `A^m e1` for `m = 1 .. PASS` (first rows, then second rows),
-/// then `b1 c A^j` for `j = 0 .. PASS` (two each).
+/// then `c A^j` for `j = 0 .. PASS` (two each).
 const BLOCKED: usize = 3 + 2 * (PASS - 1) + 2 * PASS;
 /// Where the input columns' first rows, their second rows and the outputs start.
 const FIRST_ROWS: usize = 3;
@@ -529,9 +266,7 @@ const OUTPUTS: usize = SECOND_ROWS + PASS - 1;
 /// `z_{n+P} = A^P z_n + sum_m A^m e1 u_{n+P-m}`, and leaves each channel's
 /// `s_j = C A^j z_{n+P}`, `j < PASS`, so `p` pushes later the history is
 /// `C z = s_p + sum_{i=1}^{p} M_{p-i+1} u_i`, `M_k = C A^(k-1) b` the
-/// channel's Markov parameters. Each mode's state is kept divided by its `b1`
-/// (`b1 c` its output), so the input enters as it is. The states and
-/// coefficients, too many for the L1 cache, are read once a pass instead of
+/// channel's Markov parameters. The states and coefficients, too many for the L1 cache, are read once a pass instead of
 /// once a step, and a mode costs `4 + 2 / PASS` fused multiply-adds a step.
 /// Channels with bitwise the same modes (an entry of identical modules, next
 /// to each other in the channels' order) share one copy of the coefficients,
@@ -541,15 +276,13 @@ const OUTPUTS: usize = SECOND_ROWS + PASS - 1;
 /// fixed order.
 #[derive(Debug, Clone)]
 struct SeedRotations<const W: usize> {
-    /// Per channel: input, output, number of modes and where its modes'
-    /// coefficients start.
-    channels: Vec<(usize, usize, usize, usize)>,
+    channels: Vec<SeedChannel>,
     /// Per channel: `M_1 .. M_{PASS-1}`.
     markov: Vec<[f64; PASS - 1]>,
     /// The modes' blocked coefficients, stored once for channels with the same
     /// modes (e.g. an entry of identical modules).
     coefficients: Vec<[f64; BLOCKED]>,
-    /// Per mode, `[z1, z2] / b1` at the last pass, a seed a lane.
+    /// Per mode, `[z1, z2]` at the last pass, a seed a lane.
     state: Vec<[Lanes<W>; 2]>,
     /// Per channel: `s_j`, `j < PASS`.
     sums: Vec<[Lanes<W>; PASS]>,
@@ -559,27 +292,37 @@ struct SeedRotations<const W: usize> {
     pending: usize,
 }
 
+/// A channel of [`SeedRotations`].
+#[derive(Debug, Clone, Copy)]
+struct SeedChannel {
+    input: usize,
+    output: usize,
+    /// Number of modes.
+    count: usize,
+    /// Where its modes' coefficients start.
+    start: usize,
+}
+
 /// `A [x1, x2]` for the damped rotation `A = [[a11, -a21], [a21, a11]]`.
 fn turn([a11, a21]: [f64; 2], [x1, x2]: [f64; 2]) -> [f64; 2] {
     [a11 * x1 - a21 * x2, a21 * x1 + a11 * x2]
 }
 
 impl<const W: usize> SeedRotations<W> {
-    /// From the rotations' `[a11, a21, b1, c1, c2]`, input and output.
-    fn new(modes: &[Coefficients<5>]) -> Self {
+    fn new(modes: &[Mode]) -> Self {
         let channels = channels(modes);
         let mut coefficients = Vec::new();
         let mut markov = Vec::new();
         let mut starts = Vec::new();
         // Channels with bitwise the same modes, and where their rows start.
-        let mut stored: HashMap<Vec<[u64; 5]>, usize> = HashMap::new();
+        let mut stored: HashMap<Vec<[u64; ROTATION]>, usize> = HashMap::new();
         let mut states = 0;
         for channel in &channels {
             let bits = channel.modes.iter().map(|m| m.map(f64::to_bits)).collect();
             let at = coefficients.len();
             let start = *stored.entry(bits).or_insert(at);
             let mut channel_markov = [0.0; PASS - 1];
-            for &[a11, a21, b1, c1, c2] in &channel.modes {
+            for &[a11, a21, c1, c2] in &channel.modes {
                 let mut row = [0.0; BLOCKED];
                 // A^m e1, m = 1 .. PASS (the last one the first column of A^PASS).
                 let mut column = [1.0, 0.0];
@@ -591,9 +334,9 @@ impl<const W: usize> SeedRotations<W> {
                     }
                 }
                 row[..FIRST_ROWS].copy_from_slice(&[column[0], column[1], -column[1]]);
-                // b1 c A^j, a row vector (A^T applied to its transpose), for
-                // j = 0 .. PASS; M_k = b1 c A^(k-1) [1, 0].
-                let mut d = [b1 * c1, b1 * c2];
+                // c A^j, a row vector (A^T applied to its transpose), for
+                // j = 0 .. PASS; M_k = c A^(k-1) [1, 0].
+                let mut d = [c1, c2];
                 for j in 0..PASS {
                     row[OUTPUTS + 2 * j..OUTPUTS + 2 * j + 2].copy_from_slice(&d);
                     if j + 1 < PASS {
@@ -618,7 +361,12 @@ impl<const W: usize> SeedRotations<W> {
             channels: channels
                 .iter()
                 .zip(starts)
-                .map(|(c, start)| (c.input, c.output, c.modes.len(), start))
+                .map(|(c, start)| SeedChannel {
+                    input: c.input,
+                    output: c.output,
+                    count: c.modes.len(),
+                    start,
+                })
                 .collect(),
             pending: 0,
         }
@@ -627,8 +375,8 @@ impl<const W: usize> SeedRotations<W> {
     /// Records `v` (a seed a lane); every [`PASS`]-th push, the pass.
     #[inline(always)]
     fn push(&mut self, v: &[Lanes<W>]) {
-        for (recent, &(input, ..)) in self.recent.iter_mut().zip(&self.channels) {
-            recent[self.pending] = v[input];
+        for (recent, channel) in self.recent.iter_mut().zip(&self.channels) {
+            recent[self.pending] = v[channel.input];
         }
         self.pending += 1;
         if self.pending == PASS {
@@ -643,7 +391,7 @@ impl<const W: usize> SeedRotations<W> {
     fn pass(&mut self) {
         let mut at = 0;
         let per_channel = self.channels.iter().zip(&self.recent).zip(&mut self.sums);
-        for ((&(_, _, count, start), recent), sums) in per_channel {
+        for ((&SeedChannel { count, start, .. }, recent), sums) in per_channel {
             // A copy, so the inputs stay in registers through the modes.
             let (u, mut s) = (*recent, [Lanes::ZERO; PASS]);
             let modes = self.coefficients[start..start + count]
@@ -678,7 +426,7 @@ impl<const W: usize> SeedRotations<W> {
     #[inline(always)]
     fn add_history_after<const P: usize>(&self, out: &mut [Lanes<W>]) {
         let per_channel = self.channels.iter().zip(&self.markov);
-        for ((&(_, output, ..), markov), (sums, recent)) in
+        for ((&SeedChannel { output, .. }, markov), (sums, recent)) in
             per_channel.zip(self.sums.iter().zip(&self.recent))
         {
             let mut h = sums[P];
@@ -691,7 +439,7 @@ impl<const W: usize> SeedRotations<W> {
 }
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
-/// (oldest first) from its `z = [x1, x2]`, and `sums[j] += b1 c A^j z` of its
+/// (oldest first) from its `z = [x1, x2]`, and `sums[j] += c A^j z` of its
 /// new state.
 #[inline(always)]
 fn rotation_pass<const W: usize>(
@@ -700,8 +448,9 @@ fn rotation_pass<const W: usize>(
     u: &[Lanes<W>; PASS],
     sums: &mut [Lanes<W>; PASS],
 ) {
-    // SAFETY: a read of a valid `f64` (broadcast one by one, as in
-    // `SeedGroups::push`).
+    // SAFETY: a read of a valid `f64`. Read one by one, the coefficients are
+    // broadcast; loaded together, LLVM pairs neighbours across the two
+    // states' lanes in shuffles.
     let at = |k: usize| Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) });
     // The inputs' part, newest first: A^0 e1 = e1, then A^m e1 u_{P-1-m}.
     let mut z1 = u[PASS - 1];
@@ -723,35 +472,20 @@ fn rotation_pass<const W: usize>(
 }
 
 /// The state-space memory of a lock-step group of `W` seeds, a seed a lane,
-/// from rest: lane `l` is a [`StateSpaceMemory`] of seed `l`, to round-off
-/// (the damped rotations in [`SeedRotations`], the other modes bitwise in
-/// [`SeedGroups`], the other diagonal blocks, rare, one copy a lane).
+/// from rest: lane `l` is a [`StateSpaceMemory`] of seed `l`, to round-off.
 #[derive(Debug, Clone)]
 pub(crate) struct SeedStateSpace<const W: usize> {
     rotations: SeedRotations<W>,
-    general: SeedGroups<8, W>,
-    /// Per lane, the blocks that are not modes, and that lane's `v` and `h`.
-    blocks: Vec<Vec<Block>>,
-    lane: Vec<f64>,
 }
 
 impl<const W: usize> SeedStateSpace<W> {
-    /// From `fit` on `n` inputs, at rest.
-    pub(crate) fn new(fit: &StateSpaceView<'_>, n: usize) -> Self {
-        let (modes, blocks) = split(fit, n);
-        let (rotations, general) = by_kind(&modes);
+    /// From `fit`, at rest.
+    pub(crate) fn new(fit: &ModalFit) -> Self {
         let mut memory = Self {
-            rotations: SeedRotations::new(&rotations),
-            general: SeedGroups::new(&general),
-            blocks: if blocks.is_empty() {
-                Vec::new()
-            } else {
-                vec![blocks; W]
-            },
-            lane: vec![0.0; n],
+            rotations: SeedRotations::new(fit.modes()),
         };
         // As `StateSpaceMemory::new` from rest: half of v_0 = 0.
-        crate::simd::widest(|| memory.push(&vec![Lanes::ZERO; n]));
+        crate::simd::widest(|| memory.push(&vec![Lanes::ZERO; fit.dofs()]));
         memory
     }
 
@@ -759,13 +493,6 @@ impl<const W: usize> SeedStateSpace<W> {
     #[inline(always)]
     pub(crate) fn push(&mut self, v: &[Lanes<W>]) {
         self.rotations.push(v);
-        self.general.push(v, general);
-        for (l, blocks) in self.blocks.iter_mut().enumerate() {
-            for (x, v) in self.lane.iter_mut().zip(v) {
-                *x = v.0[l];
-            }
-            blocks.iter_mut().for_each(|b| b.push(&self.lane));
-        }
     }
 
     /// `out = C z`. Call it inside [`crate::simd::widest`].
@@ -773,16 +500,6 @@ impl<const W: usize> SeedStateSpace<W> {
     pub(crate) fn history(&mut self, out: &mut [Lanes<W>]) {
         out.fill(Lanes::ZERO);
         self.rotations.add_history(out);
-        self.general.add_history(out);
-        for (l, blocks) in self.blocks.iter().enumerate() {
-            for (h, out) in self.lane.iter_mut().zip(out.iter()) {
-                *h = out.0[l];
-            }
-            blocks.iter().for_each(|b| b.add_history(&mut self.lane));
-            for (h, out) in self.lane.iter().zip(out.iter_mut()) {
-                out.0[l] = *h;
-            }
-        }
     }
 }
 
@@ -790,52 +507,18 @@ impl<const W: usize> SeedStateSpace<W> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_block_diagonal_fit_is_split_and_gives_the_dense_products() {
-        // Two blocks: states {0, 2} (coupled through a[2][0]) and {1}. With the
-        // first `b`, {0, 2} reads both inputs and is stepped on its own; with the
-        // second, it has one input and one output and joins {1} among the modes.
-        let a = [0.9, 0.0, 0.0, 0.0, 0.5, 0.0, 0.1, 0.0, 0.8];
-        let c = [1.0, 0.0, -1.0, 0.0, 3.0, 0.0];
-        for (b, split) in [
-            ([1.0, 0.0, 0.0, 2.0, 0.5, 0.7], (1, vec![2])),
-            ([1.0, 0.0, 0.0, 2.0, 0.5, 0.0], (2, vec![])),
-        ] {
-            let fit = StateSpaceView {
-                a: &a,
-                b: &b,
-                c: &c,
-                states: 3,
-            };
-            let mut memory = StateSpaceMemory::new(fit, &[0.0, 0.0]);
-            assert_eq!(memory.block_sizes(), split);
-            let mut z = [0.0; 3];
-            for step in 0..20 {
-                let v = [(step as f64).sin(), (0.3 * step as f64).cos()];
-                memory.push(&v);
-                let mut next = [0.0; 3];
-                for r in 0..3 {
-                    next[r] = (0..3).map(|s| a[r * 3 + s] * z[s]).sum::<f64>()
-                        + (0..2).map(|j| b[r * 2 + j] * v[j]).sum::<f64>();
-                }
-                z = next;
-                let mut got = [0.0; 2];
-                memory.history(&mut got);
-                for i in 0..2 {
-                    let want: f64 = (0..3).map(|s| c[i * 3 + s] * z[s]).sum();
-                    assert!((got[i] - want).abs() <= 1e-14 * (1.0 + want.abs()));
-                }
-            }
+    /// A mode of pole `re + i im` (real if `im = 0`) from `input` to `output`.
+    fn mode(re: f64, im: f64, residue: [f64; 2], input: usize, output: usize) -> Mode {
+        Mode {
+            re,
+            im,
+            residue,
+            input,
+            output,
         }
     }
-}
 
-#[cfg(test)]
-mod mode_layout_tests {
-    use super::*;
-
-    /// A dense fit of 1x1 / 2x2 blocks (input, output, a, b-rows) on `n`
-    /// DOFs, and its plain products as the reference.
+    /// The dense realisation of a fit's modes, and its plain products as the reference.
     #[derive(Clone)]
     struct Dense {
         a: Vec<f64>,
@@ -846,34 +529,24 @@ mod mode_layout_tests {
     }
 
     impl Dense {
-        fn new(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)]) -> Self {
-            let q: usize = blocks
-                .iter()
-                .map(|(_, _, a, _)| if a.len() == 1 { 1 } else { 2 })
-                .sum();
+        fn new(fit: &ModalFit) -> Self {
+            let (n, q) = (fit.dofs(), fit.states());
             let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * n], vec![0.0; n * q]);
             let mut at = 0;
-            for (k, (input, output, block, bs)) in blocks.iter().enumerate() {
-                let size = if block.len() == 1 { 1 } else { 2 };
-                for r in 0..size {
-                    for s in 0..size {
-                        a[(at + r) * q + at + s] = block[r * size + s];
-                    }
-                    b[(at + r) * n + input] = bs[r];
-                    c[output * q + at + r] = 2.0 - 0.3 * (k + 2 * r) as f64;
+            for m in fit.modes() {
+                a[at * q + at] = m.re;
+                b[at * n + m.input] = 1.0;
+                c[m.output * q + at] = m.residue[0];
+                if m.im != 0.0 {
+                    a[at * q + at + 1] = -m.im;
+                    a[(at + 1) * q + at] = m.im;
+                    a[(at + 1) * q + at + 1] = m.re;
+                    c[m.output * q + at + 1] = m.residue[1];
+                    at += 1;
                 }
-                at += size;
+                at += 1;
             }
             Self { a, b, c, q, n }
-        }
-
-        fn view(&self) -> StateSpaceView<'_> {
-            StateSpaceView {
-                a: &self.a,
-                b: &self.b,
-                c: &self.c,
-                states: self.q,
-            }
         }
 
         /// `A z + B v`.
@@ -892,7 +565,6 @@ mod mode_layout_tests {
         fn magnitude(&self, m: &[f64], v: &[f64]) -> Vec<f64> {
             let abs = Self {
                 a: self.a.iter().map(|a| a.abs()).collect(),
-                b: self.b.iter().map(|b| b.abs()).collect(),
                 ..self.clone()
             };
             abs.step(m, &v.iter().map(|v| v.abs()).collect::<Vec<_>>())
@@ -912,17 +584,12 @@ mod mode_layout_tests {
         }
     }
 
-    /// The one-seed memory of `blocks` against the dense reference.
-    fn check(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)], rotations_expected: bool) {
-        let dense = Dense::new(n, blocks);
-        let mut memory = StateSpaceMemory::new(dense.view(), &vec![0.0; n]);
-        assert_eq!(memory.block_sizes(), (blocks.len(), vec![]));
-        let rot_modes: usize = memory.modes.rotations.rows.len();
-        assert_eq!(
-            rot_modes > 0,
-            rotations_expected,
-            "rotation group rows: {rot_modes}"
-        );
+    /// The one-seed memory of `modes` on `n` DOFs against the dense reference.
+    fn check(n: usize, modes: &[Mode]) {
+        let fit = ModalFit::new(n, modes.to_vec()).unwrap();
+        let dense = Dense::new(&fit);
+        let mut memory = StateSpaceMemory::new(&fit, &vec![0.0; n]);
+        assert_eq!(memory.mode_count(), modes.len());
         let mut z = vec![0.0; dense.q];
         for step in 0..60 {
             let v: Vec<f64> = (0..n)
@@ -941,9 +608,10 @@ mod mode_layout_tests {
     /// velocities, checked after every push (every phase of the rotations' pass);
     /// and the group stepped in the widest vector extension (hardware FMA) is
     /// bitwise the group stepped without it (libm's `fma`).
-    fn check_seeds(n: usize, blocks: &[(usize, usize, Vec<f64>, Vec<f64>)]) {
-        let dense = Dense::new(n, blocks);
-        let mut memory = SeedStateSpace::<8>::new(&dense.view(), n);
+    fn check_seeds(n: usize, modes: &[Mode]) {
+        let fit = ModalFit::new(n, modes.to_vec()).unwrap();
+        let dense = Dense::new(&fit);
+        let mut memory = SeedStateSpace::<8>::new(&fit);
         let mut baseline = memory.clone();
         let mut z = vec![vec![0.0; dense.q]; 8];
         let mut m = z.clone();
@@ -978,38 +646,48 @@ mod mode_layout_tests {
     }
 
     #[test]
-    fn damped_rotations_with_b2_zero_take_the_two_state_rotation_path() {
-        // 2x2 damped rotations with b2 = 0 (the Groups<5> 2-state path), 11 channels.
+    fn damped_rotations_on_many_channels_give_the_dense_products() {
+        // 11 channels of 1 to 4 damped rotations on 5 DOFs (two lane groups).
         let n = 5;
-        let mut blocks = Vec::new();
+        let mut modes = Vec::new();
         for ch in 0..11 {
             for m in 0..1 + ch % 4 {
                 let (r, t) = (0.95 - 0.01 * m as f64, 0.2 + 0.1 * (ch + m) as f64);
-                blocks.push((
+                let residue = [1.0 + 0.1 * m as f64, -0.4 + 0.05 * ch as f64];
+                modes.push(mode(
+                    r * t.cos(),
+                    r * t.sin(),
+                    residue,
                     ch % n,
                     (ch * 3) % n,
-                    vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
-                    vec![1.0 + 0.1 * m as f64, 0.0],
                 ));
             }
         }
-        check(n, &blocks, true);
-        check_seeds(n, &blocks);
+        check(n, &modes);
+        check_seeds(n, &modes);
     }
 
     #[test]
     fn channels_with_the_same_modes_share_their_coefficients_not_their_states() {
         // Channels 0 -> 0 and 1 -> 1 with bitwise the same three modes (an entry
         // of two identical modules), and 2 -> 2 with its own two.
-        let rotation = |r: f64, t: f64, c: f64| [r * t.cos(), r * t.sin(), 1.3, c, 0.4 - c];
-        let same: Vec<[f64; 5]> = (0..3)
-            .map(|m| rotation(0.97 - 0.02 * m as f64, 0.3 + 0.2 * m as f64, 0.5 + m as f64))
-            .collect();
-        let other = [rotation(0.9, 0.7, -1.0), rotation(0.8, 1.1, 2.0)];
-        let channel = |modes: &[[f64; 5]], i: usize| -> Vec<Coefficients<5>> {
-            modes.iter().map(|&m| (m, i, i)).collect()
+        let rotation = |r: f64, t: f64, c: f64, i: usize| {
+            mode(r * t.cos(), r * t.sin(), [1.3 * c, (0.4 - c) * 1.3], i, i)
         };
-        let parts = [channel(&same, 0), channel(&same, 1), channel(&other, 2)];
+        let same = |i: usize| -> Vec<Mode> {
+            (0..3)
+                .map(|m| {
+                    rotation(
+                        0.97 - 0.02 * m as f64,
+                        0.3 + 0.2 * m as f64,
+                        0.5 + m as f64,
+                        i,
+                    )
+                })
+                .collect()
+        };
+        let other = vec![rotation(0.9, 0.7, -1.0, 2), rotation(0.8, 1.1, 2.0, 2)];
+        let parts = [same(0), same(1), other];
         let mut together = SeedRotations::<8>::new(&parts.concat());
         assert_eq!(
             together.coefficients.len(),
@@ -1038,54 +716,42 @@ mod mode_layout_tests {
 
     #[test]
     fn a_single_channel_of_one_real_mode() {
-        check(1, &[(0, 0, vec![0.9], vec![1.5, 0.0])], true);
-        check_seeds(1, &[(0, 0, vec![0.9], vec![1.5, 0.0])]);
+        check(1, &[mode(0.9, 0.0, [1.5, 0.0], 0, 0)]);
+        check_seeds(1, &[mode(0.9, 0.0, [1.5, 0.0], 0, 0)]);
     }
 
     #[test]
-    fn general_two_state_modes_read_through_their_second_state() {
-        // b1 = 0, b2 != 0: input read through the second state only.
-        check(
-            2,
-            &[
-                (1, 0, vec![0.5, 0.2, -0.3, 0.7], vec![0.0, 1.0]),
-                (0, 1, vec![0.5, -0.2, 0.2, 0.5], vec![0.0, 1.0]),
-            ],
-            false,
-        );
-    }
-
-    #[test]
-    fn modes_in_lane_groups_give_the_dense_products() {
-        // 13 channels of 1 to 6 modes (one-state, rotations, general 2 x 2: two
-        // groups of eight lanes of each kind), on 4 inputs and outputs, dealt
-        // in no particular order; b2 != 0, so the rotations go to the general group.
+    fn real_poles_and_pairs_in_lane_groups_give_the_dense_products() {
+        // 13 channels of 1 to 6 modes (real poles and pairs mixed, two groups
+        // of eight lanes), on 4 inputs and outputs, dealt in no particular order.
         let n = 4;
-        let mut blocks = Vec::new();
+        let mut modes = Vec::new();
         for channel in 0..13 {
-            for mode in 0..1 + (channel * 5) % 6 {
-                let r = 0.9 - 0.01 * (channel + mode) as f64;
-                let t = 0.1 + 0.05 * mode as f64;
-                let a = match (channel + mode) % 3 {
-                    0 => vec![r],
-                    1 => vec![r * t.cos(), -r * t.sin(), r * t.sin(), r * t.cos()],
-                    _ => vec![r, 0.1 * t, -0.2 * t, 0.9 * r],
-                };
-                blocks.push((channel % n, (channel / n) % n, a));
+            for m in 0..1 + (channel * 5) % 6 {
+                let (r, t) = (0.9 - 0.01 * (channel + m) as f64, 0.1 + 0.05 * m as f64);
+                let k = modes.len();
+                let residue = [2.0 - 0.3 * k as f64, 1.7 - 0.3 * k as f64];
+                let (input, output) = (channel % n, (channel / n) % n);
+                modes.push(match (channel + m) % 2 {
+                    0 => mode(r, 0.0, [residue[0], 0.0], input, output),
+                    _ => mode(r * t.cos(), r * t.sin(), residue, input, output),
+                });
             }
         }
-        blocks.reverse();
-        let blocks: Vec<_> = blocks
-            .into_iter()
-            .enumerate()
-            .map(|(k, (input, output, a))| {
-                let b = (0..if a.len() == 1 { 1 } else { 2 })
-                    .map(|r| 1.0 + 0.1 * (k + r) as f64)
-                    .collect();
-                (input, output, a, b)
-            })
-            .collect();
-        check(n, &blocks, true);
-        check_seeds(n, &blocks);
+        modes.reverse();
+        check(n, &modes);
+        check_seeds(n, &modes);
+    }
+
+    #[test]
+    fn a_mode_off_the_fit_or_not_finite_is_refused() {
+        let err = ModalFit::new(2, vec![mode(0.5, 0.0, [1.0, 0.0], 0, 2)]).unwrap_err();
+        assert!(
+            matches!(err, Error::Parameter { argument: "state_space", value, .. } if value == 2.0)
+        );
+        let err = ModalFit::new(2, vec![mode(0.5, f64::NAN, [1.0, 0.0], 0, 1)]).unwrap_err();
+        assert!(
+            matches!(err, Error::NonFinite { argument: "state_space", ref index, .. } if index == &[0])
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! `M a + int_0^t K(t - tau) v(tau) dtau + B v + C x = F`.
 //!
 //! With the memory force's current-step term `dt K_0 v_{n+1} / 2` folded into
-//! an effective damping `B_e = B + dt K_0 / 2`, the scheme of [`crate::Scheme`]
+//! an effective damping `B_e = B + dt K_0 / 2`, an implicit [`crate::Scheme`]
 //! gives a linear system for `a_{n+1}` whose matrix
 //!
 //! ```text
@@ -24,12 +24,13 @@ use faer::{Accum, Mat, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
 use crate::matvec::LaneMatrix;
-use crate::memory::{MemoryConvolution, Radiation, StateSpaceMemory, StateSpaceView};
-use crate::scheme::Scheme;
+use crate::memory::{Memory, MemoryConvolution, StateSpaceMemory};
+use crate::model::Radiation;
+use crate::scheme::Implicit;
 
 /// The linear system to integrate: square `n x n` matrices, row-major.
 #[derive(Debug, Clone, Copy)]
-pub struct System<'a> {
+pub(crate) struct System<'a> {
     /// Number of degrees of freedom.
     pub n: usize,
     /// `M + A_inf` (kg, kg m, kg m^2), symmetric positive definite.
@@ -38,15 +39,8 @@ pub struct System<'a> {
     pub damping: &'a [f64],
     /// Restoring `C` (N/m and so on).
     pub stiffness: &'a [f64],
-    /// Memory kernel `K`, row-major `n_lags x n x n` sampled at `dt` (N s/m per s), if any.
-    pub kernel: Option<(&'a [f64], usize)>,
-    /// The memory convolution's evaluation: 0 automatic (FFT over the far lags
-    /// of long memories, see [`crate::memory::Evaluation::automatic`]), `b >= 1`
-    /// the blocked direct sum over all lags in blocks of `b` steps (1: direct).
-    pub memory_block: usize,
-    /// A state-space fit replacing the convolution's history
-    /// (the kernel then gives only `K_0`).
-    pub state_space: Option<StateSpaceView<'a>>,
+    /// The radiation memory: its kernel `K` (N s/m per s) and how its history is taken.
+    pub radiation: &'a Radiation,
     /// Time step (s).
     pub dt: f64,
 }
@@ -55,33 +49,39 @@ impl System<'_> {
     /// `dt K_0 / 2`, the memory's current-step term, if there is a kernel.
     pub(crate) fn k0_half(&self) -> Option<Mat<f64>> {
         let n = self.n;
-        self.kernel.map(|(kernel, _)| {
-            square(&kernel[..n * n], n) * faer::Scale(self.dt) * faer::Scale(0.5)
+        self.radiation.kernel().map(|kernel| {
+            square(&kernel.data()[..n * n], n) * faer::Scale(self.dt) * faer::Scale(0.5)
         })
     }
 
     /// The memory of a run starting at velocity `v0`, if there is a kernel.
-    pub(crate) fn radiation(&self, v0: &[f64]) -> Option<Radiation> {
+    pub(crate) fn memory(&self, v0: &[f64]) -> Option<Memory> {
         let (n, dt) = (self.n, self.dt);
-        self.kernel.map(
-            |(kernel, n_lags)| match (self.state_space, self.memory_block) {
-                (Some(fit), _) => Radiation::StateSpace(StateSpaceMemory::new(fit, v0)),
-                (None, 0) => {
-                    Radiation::Convolution(MemoryConvolution::new(kernel, n_lags, n, dt, v0))
-                }
-                (None, block) => Radiation::Convolution(MemoryConvolution::with_block(
-                    kernel, n_lags, n, dt, v0, block,
-                )),
-            },
-        )
+        match self.radiation {
+            Radiation::None => None,
+            Radiation::Convolution { kernel, evaluation } => {
+                let lags = kernel.lags();
+                Some(Memory::Convolution(MemoryConvolution::with_evaluation(
+                    kernel.data(),
+                    lags,
+                    n,
+                    dt,
+                    v0,
+                    evaluation.plan(lags),
+                )))
+            }
+            Radiation::StateSpace { fit, .. } => {
+                Some(Memory::StateSpace(StateSpaceMemory::new(fit, v0)))
+            }
+        }
     }
 }
 
 /// The evolving state and the factorised iteration of one run.
-pub struct Stepper {
+pub(crate) struct Stepper {
     n: usize,
     dt: f64,
-    scheme: Scheme,
+    scheme: Implicit,
     /// `[x; v; a]`: displacement, velocity and acceleration at the current step.
     state: Vec<f64>,
     /// The gain's input: the next step's force terms, then [`Update::gain_input`].
@@ -89,7 +89,7 @@ pub struct Stepper {
     /// `a_{n+1} = gain input` ([`Iteration::gain`]).
     gain: LaneMatrix,
     update: Update,
-    memory: Option<Radiation>,
+    memory: Option<Memory>,
     /// `dt K_0 / 2`, needed to form `R_{n+1}` when `alpha_f != 0`.
     k0_half: Option<LaneMatrix>,
     /// Memory force `R_n` and external force `F_n` at the current step.
@@ -106,7 +106,7 @@ pub(crate) fn square(data: &[f64], n: usize) -> Mat<f64> {
 }
 
 /// The matrices of the implicit step, which depend on the system and the
-/// scheme only: shared by a run ([`Stepper`]) and by the seed groups of a
+/// scheme's coefficients only: shared by a run ([`Stepper`]) and by the seed groups of a
 /// campaign ([`crate::lockstep`]).
 pub(crate) struct Iteration {
     /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`, or in predictor form
@@ -125,7 +125,7 @@ impl Iteration {
     /// Factorises the iteration matrix of `system` (its mass must be symmetric
     /// positive definite, the matrix not singular); the gain in predictor form
     /// when the scheme is Newmark's ([`Update`]).
-    pub(crate) fn new(system: &System<'_>, scheme: Scheme) -> Result<Self> {
+    pub(crate) fn new(system: &System<'_>, scheme: Implicit) -> Result<Self> {
         Self::with_form(
             system,
             scheme,
@@ -135,7 +135,7 @@ impl Iteration {
 
     /// As [`Iteration::new`], in predictor form if `predictor` (which needs
     /// `alpha_m = alpha_f = 0`).
-    fn with_form(system: &System<'_>, scheme: Scheme, predictor: bool) -> Result<Self> {
+    fn with_form(system: &System<'_>, scheme: Implicit, predictor: bool) -> Result<Self> {
         let (n, dt) = (system.n, system.dt);
         let mass = square(system.mass, n);
         let damping = square(system.damping, n);
@@ -148,7 +148,7 @@ impl Iteration {
             None => damping.clone(),
         };
 
-        let Scheme {
+        let Implicit {
             alpha_m,
             alpha_f,
             beta,
@@ -228,16 +228,16 @@ impl Iteration {
 impl Stepper {
     /// Starts a run at `x0`, `v0` under the force `f0` at t = 0; the initial
     /// acceleration solves `M a_0 = f0 - B v0 - C x0` (the memory force is zero at t = 0).
-    pub fn new(
+    pub(crate) fn new(
         system: &System<'_>,
-        scheme: Scheme,
+        scheme: Implicit,
         x0: &[f64],
         v0: &[f64],
         f0: &[f64],
     ) -> Result<Self> {
         let (n, dt) = (system.n, system.dt);
         let iteration = Iteration::new(system, scheme)?;
-        let memory = system.radiation(v0);
+        let memory = system.memory(v0);
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);
         state.extend(iteration.initial_acceleration(x0, v0, f0));
@@ -441,6 +441,9 @@ fn check_pivots(lu: &PartialPivLu<f64>, scale: f64) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::memory::MemoryEvaluation;
+    use crate::model::Kernel;
+    use crate::scheme::Scheme;
 
     /// A 3-DOF system with coupled mass, damping, stiffness and memory.
     fn system_data() -> [Vec<f64>; 4] {
@@ -454,18 +457,23 @@ mod tests {
     #[test]
     fn newmarks_predictor_form_is_the_general_form_to_round_off() {
         let [mass, damping, stiffness, kernel] = system_data();
+        let radiation = Radiation::Convolution {
+            kernel: Kernel {
+                data: kernel,
+                lags: 1,
+            },
+            evaluation: MemoryEvaluation::Automatic,
+        };
         let system = System {
             n: 3,
             mass: &mass,
             damping: &damping,
             stiffness: &stiffness,
-            kernel: Some((&kernel, 1)),
-            memory_block: 0,
-            state_space: None,
+            radiation: &radiation,
             dt: 0.05,
         };
         for scheme in [Scheme::newmark(0.25, 0.5), Scheme::newmark(1.0 / 6.0, 0.5)] {
-            let scheme = scheme.unwrap();
+            let scheme = scheme.unwrap().implicit().unwrap();
             let predictor = Iteration::new(&system, scheme).unwrap();
             let general = Iteration::with_form(&system, scheme, false).unwrap();
             assert_eq!((predictor.gain.cols(), general.gain.cols()), (9, 12));
@@ -500,7 +508,8 @@ mod tests {
                 assert!(residual[(i, 0)].abs() < 1e-12 * scale, "{:?}", residual);
             }
         }
-        let alpha = Iteration::new(&system, Scheme::generalized_alpha(0.8).unwrap()).unwrap();
+        let alpha = Scheme::generalized_alpha(0.8).unwrap().implicit().unwrap();
+        let alpha = Iteration::new(&system, alpha).unwrap();
         assert_eq!(alpha.gain.cols(), 12, "generalized-alpha keeps [x; v; a]");
     }
 }

@@ -2,8 +2,11 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
-use vlfs_core::campaign::{Harmonics, Schedule, run_seed, run_seeds};
-use vlfs_core::{ArrayView, Inputs, Model, ModelInputs, Scheme, Simulation};
+use vlfs_core::campaign::{Harmonics, Schedule, Window, run_seed, run_seeds};
+use vlfs_core::{
+    ArrayView, MemoryEvaluation, ModalFit, Mode, Model, ModelInputs, RadiationInputs, RunInputs,
+    Scheme, Simulation,
+};
 
 const N: usize = 3;
 const MASS: [f64; 9] = [2.0, 0.1, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0, 3.0];
@@ -34,12 +37,13 @@ fn model_inputs<'a>(kernel: &'a [f64], kernel_shape: &'a [usize], dt: f64) -> Mo
         stiffness: ArrayView::new(&STIFFNESS, &SQ),
         dt,
         damping: Some(ArrayView::new(&DAMPING, &SQ)),
-        kernel: Some(ArrayView::new(kernel, kernel_shape)),
+        radiation: RadiationInputs::Convolution {
+            kernel: ArrayView::new(kernel, kernel_shape),
+            evaluation: MemoryEvaluation::Automatic,
+        },
         output_displacement: Some(ArrayView::new(&OUTPUT, &OUT_SHAPE)),
         output_velocity: None,
         scheme: Scheme::newmark(0.25, 0.5).unwrap(),
-        memory_block: 0,
-        state_space: None,
     }
 }
 
@@ -95,27 +99,14 @@ fn a_seed_matches_the_same_force_sampled_and_its_statistics_are_right() {
         }
     }
     let fs = [n_steps, N];
-    let mi = model_inputs(&k, &ks, dt);
-    let inputs = Inputs {
-        model: ModelInputs {
-            mass: mi.mass,
-            stiffness: mi.stiffness,
-            dt,
-            damping: mi.damping,
-            kernel: mi.kernel,
-            output_displacement: mi.output_displacement,
-            output_velocity: None,
-            scheme: mi.scheme,
-            state_space: None,
-            memory_block: 0,
-        },
+    let run = RunInputs {
         force: ArrayView::new(&force, &fs),
-        rk4_midpoint_force: None,
+        force_midpoint: None,
         x0: None,
         v0: None,
         store_states: false,
     };
-    let sampled = Simulation::new(&inputs).unwrap().run().unwrap();
+    let sampled = Simulation::new(&model, &run).unwrap().run().unwrap();
     let scale = sampled.output.iter().fold(0.0f64, |m, y| m.max(y.abs()));
     for (a, b) in history.iter().zip(&sampled.output) {
         assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
@@ -284,7 +275,10 @@ fn the_offset_statistics_are_those_of_the_run_with_the_load_itself() {
         n_steps,
         ramp: 10.0,
         discard: 300,
-        extra: Some((start, ArrayView::new(&pulse, &pulse_shape))),
+        extra: Some(Window {
+            start,
+            rows: ArrayView::new(&pulse, &pulse_shape),
+        }),
         offset: None,
         peaks: 3,
     };
@@ -301,7 +295,10 @@ fn the_offset_statistics_are_those_of_the_run_with_the_load_itself() {
     let response_shape = [n_steps - start, 2];
     let superposed = Schedule {
         extra: None,
-        offset: Some((start, ArrayView::new(response, &response_shape))),
+        offset: Some(Window {
+            start,
+            rows: ArrayView::new(response, &response_shape),
+        }),
         ..with_pulse
     };
     let both = run_seed(&model, &superposed, &waves, false, &cancel).unwrap();
@@ -372,38 +369,29 @@ fn more_peaks_than_a_record_can_have_are_refused_naming_the_argument() {
 }
 
 /// A state-space fit on the 3 DOF: damped rotations (two of them on one
-/// channel), a general two-state mode and a dense three-state block, as
-/// `(a, b, c, q)`.
-fn fit() -> (Vec<f64>, Vec<f64>, Vec<f64>, usize) {
-    let q = 9;
-    let (mut a, mut b, mut c) = (vec![0.0; q * q], vec![0.0; q * N], vec![0.0; N * q]);
-    for (r, (input, output)) in [(0, 0), (1, 1), (0, 0)].into_iter().enumerate() {
-        let (rho, theta, s) = (0.97 - 0.01 * r as f64, 0.2 + 0.1 * r as f64, 2 * r);
-        a[s * q + s] = rho * theta.cos();
-        a[s * q + s + 1] = -rho * theta.sin();
-        a[(s + 1) * q + s] = rho * theta.sin();
-        a[(s + 1) * q + s + 1] = rho * theta.cos();
-        b[s * N + input] = 0.3;
-        c[output * q + s] = 1.0 + r as f64;
-        c[output * q + s + 1] = -0.5;
+/// channel) and real poles.
+fn fit() -> ModalFit {
+    let mut modes = Vec::new();
+    for (r, (input, output)) in [(0, 0), (1, 1), (0, 0), (2, 2)].into_iter().enumerate() {
+        let (rho, theta) = (0.97 - 0.01 * r as f64, 0.2 + 0.1 * r as f64);
+        modes.push(Mode {
+            re: rho * theta.cos(),
+            im: rho * theta.sin(),
+            residue: [0.3 * (1.0 + r as f64), -0.15],
+            input,
+            output,
+        });
     }
-    // States 6..9: a block reading DOF 1 and 2, feeding DOF 2.
-    for (i, j, v) in [
-        (6, 6, 0.9),
-        (6, 7, 0.1),
-        (7, 7, 0.8),
-        (8, 6, 0.05),
-        (8, 8, 0.7),
-    ] {
-        a[i * q + j] = v;
+    for (re, residue, input, output) in [(0.9, 0.2, 1, 2), (0.7, -0.1, 2, 1)] {
+        modes.push(Mode {
+            re,
+            im: 0.0,
+            residue: [residue, 0.0],
+            input,
+            output,
+        });
     }
-    for (i, j, v) in [(6, 1, 0.2), (7, 2, 0.1), (8, 2, -0.1)] {
-        b[i * N + j] = v;
-    }
-    for (i, j, v) in [(2, 6, 1.0), (2, 7, 2.0), (2, 8, -1.0)] {
-        c[i * q + j] = v;
-    }
-    (a, b, c, q)
+    ModalFit::new(N, modes).unwrap()
 }
 
 #[test]
@@ -412,13 +400,6 @@ fn a_seed_is_bitwise_the_same_in_any_group_position_batch_or_thread_count() {
     // the convolution blocked and by FFT far lags, and a state-space fit;
     // statistics, the offset case, peaks and a recorded history.
     let dt = 0.05;
-    let (a, b, c, q) = fit();
-    let (qa, qb, qc) = ([q, q], [q, N], [N, q]);
-    let fitted = [
-        ArrayView::new(&a, &qa),
-        ArrayView::new(&b, &qb),
-        ArrayView::new(&c, &qc),
-    ];
     let mut parts: Vec<_> = (0..20).map(harmonics).collect();
     parts[19].0.truncate(3);
     parts[19].1.truncate(3 * N);
@@ -438,17 +419,21 @@ fn a_seed_is_bitwise_the_same_in_any_group_position_batch_or_thread_count() {
         ramp: 5.0,
         discard: 100,
         extra: None,
-        offset: Some((500, ArrayView::new(&offset, &offset_shape))),
+        offset: Some(Window {
+            start: 500,
+            rows: ArrayView::new(&offset, &offset_shape),
+        }),
         peaks: 3,
     };
-    for (lags, state_space) in [(61, None), (300, None), (61, Some(fitted))] {
+    for (lags, fitted) in [(61, false), (300, false), (61, true)] {
         let k = kernel(lags, dt);
         let ks = [lags, N, N];
-        let model = Model::new(&ModelInputs {
-            state_space,
-            ..model_inputs(&k, &ks, dt)
-        })
-        .unwrap();
+        let mut inputs = model_inputs(&k, &ks, dt);
+        if fitted {
+            let kernel = ArrayView::new(&k, &ks);
+            inputs.radiation = RadiationInputs::StateSpace { kernel, fit: fit() };
+        }
+        let model = Model::new(&inputs).unwrap();
         let run = |which: &[Harmonics], record: &[bool], threads: usize| {
             let done = AtomicUsize::new(0);
             let cancel = AtomicBool::new(false);

@@ -1,7 +1,10 @@
 //! Accuracy, stability and conservation of the stepper against exact solutions.
 
 use nalgebra::{Matrix3, Vector3};
-use vlfs_core::{ArrayView, Error, Inputs, ModelInputs, Record, Scheme, Simulation};
+use vlfs_core::{
+    ArrayView, Error, MemoryEvaluation, Model, ModelInputs, RadiationInputs, Record, RunInputs,
+    Scheme, Simulation,
+};
 
 /// A run of `n`-DOF matrices (row-major), force rows and optional kernel.
 struct Case {
@@ -37,7 +40,7 @@ impl Case {
 
     /// With `midpoint` (the force at `t_k + dt/2`), by WEC-Sim's RK4.
     fn run_rk4(&self, midpoint: &[f64]) -> Result<Record, Error> {
-        self.run_with(average_acceleration(), Some(midpoint))
+        self.run_with(Scheme::Rk4, Some(midpoint))
     }
 
     fn run_with(&self, scheme: Scheme, midpoint: Option<&[f64]>) -> Result<Record, Error> {
@@ -46,30 +49,31 @@ impl Case {
         let (sq, fs, vs) = ([n, n], [steps, n], [n]);
         let ms = [steps.saturating_sub(1), n];
         let ks = self.kernel.as_ref().map(|(_, lags)| [*lags, n, n]);
-        let inputs = Inputs {
-            model: ModelInputs {
-                mass: ArrayView::new(&self.mass, &sq),
-                stiffness: ArrayView::new(&self.stiffness, &sq),
-                dt: self.dt,
-                damping: Some(ArrayView::new(&self.damping, &sq)),
-                kernel: self
-                    .kernel
-                    .as_ref()
-                    .zip(ks.as_ref())
-                    .map(|((k, _), s)| ArrayView::new(k, s)),
-                output_displacement: None,
-                output_velocity: None,
-                scheme,
-                state_space: None,
-                memory_block: 0,
+        let radiation = match (&self.kernel, &ks) {
+            (Some((k, _)), Some(shape)) => RadiationInputs::Convolution {
+                kernel: ArrayView::new(k, shape),
+                evaluation: MemoryEvaluation::Automatic,
             },
+            _ => RadiationInputs::None,
+        };
+        let model = Model::new(&ModelInputs {
+            mass: ArrayView::new(&self.mass, &sq),
+            stiffness: ArrayView::new(&self.stiffness, &sq),
+            dt: self.dt,
+            damping: Some(ArrayView::new(&self.damping, &sq)),
+            radiation,
+            output_displacement: None,
+            output_velocity: None,
+            scheme,
+        })?;
+        let run = RunInputs {
             force: ArrayView::new(&self.force, &fs),
-            rk4_midpoint_force: midpoint.map(|m| ArrayView::new(m, &ms)),
+            force_midpoint: midpoint.map(|m| ArrayView::new(m, &ms)),
             x0: Some(ArrayView::new(&self.x0, &vs)),
             v0: Some(ArrayView::new(&self.v0, &vs)),
             store_states: true,
         };
-        Simulation::new(&inputs)?.run()
+        Simulation::new(&model, &run)?.run()
     }
 }
 
@@ -352,26 +356,25 @@ fn divergence_stops_with_the_step_and_time_and_keeps_the_steps_before() {
     let mut case = Case::sdof(1.0, 0.0, -100.0, 0.1, 10_000);
     case.x0 = vec![1.0];
     let (sq, fs, vs) = ([1, 1], [10_000, 1], [1]);
-    let inputs = Inputs {
-        model: ModelInputs {
-            mass: ArrayView::new(&case.mass, &sq),
-            stiffness: ArrayView::new(&case.stiffness, &sq),
-            dt: case.dt,
-            damping: None,
-            kernel: None,
-            output_displacement: None,
-            output_velocity: None,
-            scheme: average_acceleration(),
-            state_space: None,
-            memory_block: 0,
-        },
+    let model = Model::new(&ModelInputs {
+        mass: ArrayView::new(&case.mass, &sq),
+        stiffness: ArrayView::new(&case.stiffness, &sq),
+        dt: case.dt,
+        damping: None,
+        radiation: RadiationInputs::None,
+        output_displacement: None,
+        output_velocity: None,
+        scheme: average_acceleration(),
+    })
+    .unwrap();
+    let run = RunInputs {
         force: ArrayView::new(&case.force, &fs),
-        rk4_midpoint_force: None,
+        force_midpoint: None,
         x0: Some(ArrayView::new(&case.x0, &vs)),
         v0: None,
         store_states: true,
     };
-    let mut simulation = Simulation::new(&inputs).unwrap();
+    let mut simulation = Simulation::new(&model, &run).unwrap();
     let err = simulation.advance(usize::MAX).unwrap_err();
     let Error::Diverged { step, time } = err else {
         panic!("expected divergence, got {err}")
@@ -446,4 +449,24 @@ fn rk4_refuses_a_step_above_its_stability_limit() {
             .starts_with("`force_midpoint` must have shape (49, 1)"),
         "{err}"
     );
+}
+
+#[test]
+fn the_midpoint_force_is_needed_by_rk4_and_refused_by_the_implicit_schemes() {
+    let case = Case::sdof(1.0, 0.0, 100.0, 0.01, 50);
+    for result in [
+        case.run_with(Scheme::Rk4, None),
+        case.run_with(average_acceleration(), Some(&[0.0; 49])),
+    ] {
+        assert!(
+            matches!(
+                result,
+                Err(Error::Scheme {
+                    argument: "force_midpoint",
+                    ..
+                })
+            ),
+            "{result:?}"
+        );
+    }
 }
