@@ -1,4 +1,4 @@
-"""The core releases the GIL while stepping and stops on Ctrl-C."""
+"""The core releases the GIL while stepping and stops on Ctrl-C, a run or a campaign."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 import vlfs
 
 LONG_RUN = """
@@ -26,9 +27,26 @@ print("finished", flush=True)
 """
 
 
-def test_ctrl_c_interrupts_a_long_run():
+LONG_CAMPAIGN = """
+import signal
+import numpy as np
+from vlfs import engine
+signal.signal(signal.SIGINT, signal.default_int_handler)
+n, lags = 30, 1201
+model = engine.Model(
+    np.eye(n), np.eye(n), 0.05, kernel=np.full((lags, n, n), 1e-3), output_displacement=np.eye(n)
+)
+seeds = engine.SeedWaves(np.ones((16, 3)), np.ones((16, 3, n), dtype=complex))
+print("started", flush=True)
+model.run_seeds(seeds, engine.Schedule(10_000_000), threads=2)
+print("finished", flush=True)
+"""
+
+
+@pytest.mark.parametrize("script", [LONG_RUN, LONG_CAMPAIGN], ids=["run", "campaign"])
+def test_ctrl_c_interrupts_a_long_run(script):
     proc = subprocess.Popen(
-        [sys.executable, "-c", textwrap.dedent(LONG_RUN)],
+        [sys.executable, "-c", textwrap.dedent(script)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

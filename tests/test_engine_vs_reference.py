@@ -70,11 +70,11 @@ def test_same_inputs_give_bitwise_identical_results(system30):
     assert runs[0].displacement.tobytes() == runs[1].displacement.tobytes()
 
 
-@pytest.mark.parametrize("memory_block", [0, 1, 16])
+@pytest.mark.parametrize("memory_block", [None, 1, 16])
 def test_every_memory_evaluation_matches_the_reference_on_a_long_memory(
     system12_long_memory, memory_block
 ):
-    # 600 lags: the automatic evaluation (0) sums the far lags by partitioned FFT.
+    # 600 lags: the automatic evaluation (None) sums the far lags by partitioned FFT.
     s = system12_long_memory
     args = (s.mass, s.stiffness, s.force, s.dt)
     kwargs = dict(kernel=s.kernel, damping=s.damping, x0=s.x0, v0=s.v0)
@@ -85,7 +85,7 @@ def test_every_memory_evaluation_matches_the_reference_on_a_long_memory(
         assert diff <= 1e-10, f"{name}: relative difference {diff:.2e}"
 
 
-@pytest.mark.parametrize("memory_block", [-1, 1.5, True])
+@pytest.mark.parametrize("memory_block", [0, -1, 1.5, True])
 def test_a_bad_memory_block_is_named(system30, memory_block):
     s = system30
     with pytest.raises(vlfs.InputError, match="memory_block"):

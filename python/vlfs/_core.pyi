@@ -1,83 +1,128 @@
-"""Compiled core of vlfs (Rust). Use :func:`vlfs.solve_cummins`, which documents the arguments."""
+"""Compiled core of vlfs (Rust). Use :mod:`vlfs.engine`, which documents it."""
 
 from collections.abc import Callable
-from typing import NotRequired, TypedDict
+from typing import Any, NotRequired, TypedDict
 
 import numpy as np
 import numpy.typing as npt
 
+_Array = npt.NDArray[np.float64]
+
 __version__: str
+
+class Newmark:
+    def __init__(self, beta: float = 0.25, gamma: float = 0.5) -> None: ...
+    @property
+    def beta(self) -> float: ...
+    @property
+    def gamma(self) -> float: ...
+
+class GeneralizedAlpha:
+    def __init__(self, rho_inf: float = 0.8) -> None: ...
+    @property
+    def rho_inf(self) -> float: ...
+
+class Rk4:
+    def __init__(self) -> None: ...
+
+class Convolution:
+    def __init__(self, kernel: _Array, memory_block: int | None = None) -> None: ...
+
+class StateSpaceMemory:
+    def __init__(
+        self,
+        kernel: _Array,
+        dofs: int,
+        pole: npt.NDArray[np.complex128],
+        residue: _Array,
+        input: npt.NDArray[np.int64],
+        output: npt.NDArray[np.int64],
+    ) -> None: ...
 
 class _Record(TypedDict):
     steps: int
-    displacement: npt.NDArray[np.float64] | None
-    velocity: npt.NDArray[np.float64] | None
-    acceleration: npt.NDArray[np.float64] | None
-    output: npt.NDArray[np.float64] | None
-
-def solve_cummins(
-    mass: npt.NDArray[np.float64],
-    stiffness: npt.NDArray[np.float64],
-    force: npt.NDArray[np.float64],
-    dt: float,
-    *,
-    damping: npt.NDArray[np.float64] | None = None,
-    kernel: npt.NDArray[np.float64] | None = None,
-    x0: npt.NDArray[np.float64] | None = None,
-    v0: npt.NDArray[np.float64] | None = None,
-    output_displacement: npt.NDArray[np.float64] | None = None,
-    output_velocity: npt.NDArray[np.float64] | None = None,
-    scheme: str = "newmark",
-    beta: float = 0.25,
-    gamma: float = 0.5,
-    rho_inf: float = 0.8,
-    store_states: bool = True,
-    state_space_a: npt.NDArray[np.float64] | None = None,
-    state_space_b: npt.NDArray[np.float64] | None = None,
-    state_space_c: npt.NDArray[np.float64] | None = None,
-    memory_block: int = 0,
-    force_midpoint: npt.NDArray[np.float64] | None = None,
-) -> _Record: ...
+    displacement: _Array | None
+    velocity: _Array | None
+    acceleration: _Array | None
+    output: _Array | None
 
 class _Campaign(TypedDict):
-    # (n_cases, n_seeds, n_outputs): case 1, with `offset_output`, has it added.
-    max: npt.NDArray[np.float64]
-    min: npt.NDArray[np.float64]
-    mean: npt.NDArray[np.float64]
-    std: npt.NDArray[np.float64]
-    histories: dict[int, npt.NDArray[np.float64]]
-    peaks: NotRequired[npt.NDArray[np.float64]]
+    # (n_cases, n_seeds, n_outputs): case 1, with the schedule's offset, has it added.
+    max: _Array
+    min: _Array
+    mean: _Array
+    std: _Array
+    histories: dict[int, _Array]
+    peaks: NotRequired[_Array]
     cycles: NotRequired[npt.NDArray[np.int64]]
 
-def run_campaign(
-    mass: npt.NDArray[np.float64],
-    stiffness: npt.NDArray[np.float64],
-    dt: float,
-    omega: npt.NDArray[np.float64],
-    amplitude_real: npt.NDArray[np.float64],
-    amplitude_imag: npt.NDArray[np.float64],
-    n_steps: int,
-    *,
-    damping: npt.NDArray[np.float64] | None = None,
-    kernel: npt.NDArray[np.float64] | None = None,
-    output_displacement: npt.NDArray[np.float64] | None = None,
-    output_velocity: npt.NDArray[np.float64] | None = None,
-    scheme: str = "newmark",
-    beta: float = 0.25,
-    gamma: float = 0.5,
-    rho_inf: float = 0.8,
-    ramp: float = 0.0,
-    discard: int = 0,
-    extra_start: int = 0,
-    extra_force: npt.NDArray[np.float64] | None = None,
-    offset_start: int = 0,
-    offset_output: npt.NDArray[np.float64] | None = None,
-    threads: int = 1,
-    record: list[bool] = ...,
-    progress: Callable[[int], object] | None = None,
-    memory_block: int = 0,
-    state_space_a: npt.NDArray[np.float64] | None = None,
-    state_space_b: npt.NDArray[np.float64] | None = None,
-    state_space_c: npt.NDArray[np.float64] | None = None,
-    peaks: int = 0,
-) -> _Campaign: ...
+class Schedule:
+    def __init__(
+        self,
+        n_steps: int,
+        *,
+        ramp: float = 0.0,
+        discard: int = 0,
+        offset_start: int = 0,
+        offset: _Array | None = None,
+        peaks: int = 0,
+    ) -> None: ...
+    @property
+    def n_steps(self) -> int: ...
+    @property
+    def ramp(self) -> float: ...
+    @property
+    def discard(self) -> int: ...
+    @property
+    def offset_start(self) -> int: ...
+    @property
+    def offset(self) -> _Array | None: ...
+    @property
+    def peaks(self) -> int: ...
+
+class SeedWaves:
+    def __init__(self, omega: _Array, amplitude: npt.NDArray[np.complex128]) -> None: ...
+    @property
+    def n_seeds(self) -> int: ...
+    @property
+    def n_components(self) -> int: ...
+    @property
+    def n(self) -> int: ...
+
+class Model:
+    def __init__(
+        self,
+        mass: _Array,
+        stiffness: _Array,
+        dt: float,
+        scheme: Newmark | GeneralizedAlpha | Rk4,
+        damping: _Array | None = None,
+        memory: Convolution | StateSpaceMemory | None = None,
+        outputs: tuple[_Array | None, _Array | None] | None = None,
+    ) -> None: ...
+    @property
+    def n(self) -> int: ...
+    @property
+    def n_outputs(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def scheme(self) -> Newmark | GeneralizedAlpha | Rk4: ...
+    def simulate(
+        self,
+        force: _Array,
+        x0: _Array | None = None,
+        v0: _Array | None = None,
+        store_states: bool = True,
+        force_midpoint: _Array | None = None,
+    ) -> _Record: ...
+    def run_seeds(
+        self,
+        seeds: SeedWaves,
+        schedule: Schedule,
+        threads: int = 1,
+        record: list[bool] = ...,
+        progress: Callable[[int], Any] | None = None,
+    ) -> _Campaign: ...
+
+def _panicking_campaign(threads: int = 2) -> None: ...

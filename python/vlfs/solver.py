@@ -6,82 +6,18 @@ Solves, for an ``n``-DOF linear floating system,
 
 with an implicit Newmark or generalized-alpha scheme; the memory integral is
 the trapezoid rule on the step grid, its current-step term implicit.
+:func:`solve_cummins` is one run of a :class:`vlfs.engine.Model`.
 """
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-import numpy.typing as npt
+from .engine import CumminsResult, FloatArray, Model, Newmark, Scheme, scheme_from_name
+from .errors import InputError
 
-from . import _core
-from .errors import DivergenceError, InputError
-
-FloatArray = npt.NDArray[np.float64]
-
-#: rho_inf used by ``scheme="generalized-alpha"`` when none is given.
-DEFAULT_RHO_INF = 0.8
-
-
-@dataclass(frozen=True)
-class CumminsResult:
-    """Histories of a run, sampled at ``time`` (s).
-
-    ``displacement``, ``velocity`` and ``acceleration`` are ``(n_steps, n)``
-    in the units of the DOFs (m, rad and their rates), or ``None`` with
-    ``store_states=False``; ``output`` is ``(n_steps, n_outputs)``, the linear
-    output ``y = D x + E v``, or ``None`` when no output matrix was given.
-    """
-
-    time: FloatArray
-    displacement: FloatArray | None
-    velocity: FloatArray | None
-    acceleration: FloatArray | None
-    output: FloatArray | None
-
-
-def as_float_array(name: str, value: Any) -> Any:
-    """``value`` itself if it is a numpy array (the core checks its dtype and
-    layout), else its float64 array conversion; ``None`` stays ``None``."""
-    if value is None or isinstance(value, np.ndarray):
-        return value
-    try:
-        return np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"`{name}` must be convertible to a float64 array: {err}") from None
-
-
-def resolve_rho_inf(scheme: str, rho_inf: float | None) -> float:
-    """The generalized-alpha parameter to use, refusing it for the other schemes."""
-    if scheme in ("newmark", "rk4"):
-        if rho_inf is not None:
-            raise InputError(f'`rho_inf` applies to scheme="generalized-alpha", not "{scheme}"')
-        return 1.0
-    return DEFAULT_RHO_INF if rho_inf is None else float(rho_inf)
-
-
-def resolve_newmark(scheme: str, beta: float | None, gamma: float | None) -> tuple[float, float]:
-    """Newmark's ``(beta, gamma)`` to use (default 1/4, 1/2), refusing them for the
-    other schemes, which do not use them."""
-    if scheme != "newmark":
-        for name, value in (("beta", beta), ("gamma", gamma)):
-            if value is not None:
-                raise InputError(f'`{name}` applies to scheme="newmark", not "{scheme}"')
-    return (0.25 if beta is None else float(beta), 0.5 if gamma is None else float(gamma))
-
-
-def result_from_record(record: dict[str, Any], dt: float) -> CumminsResult:
-    """Wraps the core's dict of arrays with its time axis."""
-    return CumminsResult(
-        time=np.arange(record["steps"]) * dt,
-        displacement=record["displacement"],
-        velocity=record["velocity"],
-        acceleration=record["acceleration"],
-        output=record["output"],
-    )
+__all__ = ["CumminsResult", "FloatArray", "solve_cummins"]
 
 
 def solve_cummins(
@@ -92,7 +28,7 @@ def solve_cummins(
     *,
     kernel: FloatArray | None = None,
     damping: FloatArray | None = None,
-    scheme: str = "newmark",
+    scheme: str | Scheme = "newmark",
     beta: float | None = None,
     gamma: float | None = None,
     rho_inf: float | None = None,
@@ -102,7 +38,7 @@ def solve_cummins(
     output_velocity: FloatArray | None = None,
     store_states: bool = True,
     state_space: Any = None,
-    memory_block: int = 0,
+    memory_block: int | None = None,
     force_midpoint: FloatArray | None = None,
 ) -> CumminsResult:
     """Integrates the Cummins equation in time (Rust core, GIL released).
@@ -122,7 +58,7 @@ def solve_cummins(
         memory length ``(n_lags - 1) dt``; ``n_lags >= 2``.
     damping : (n, n), optional
         Linear damping ``B`` (N s/m, ...), e.g. connector and mooring dashpots.
-    scheme : "newmark" or "generalized-alpha"
+    scheme : "newmark", "generalized-alpha", "rk4" or a vlfs.engine scheme value
         Newmark with ``beta``, ``gamma`` (default 1/4, 1/2: average acceleration,
         no numerical dissipation; refused for the other schemes), or
         Chung-Hulbert generalized-alpha with high-frequency spectral radius
@@ -131,7 +67,10 @@ def solve_cummins(
         ``"rk4"``, WEC-Sim's scheme for cross-checks with it: explicit
         fourth-order Runge-Kutta with the memory force held over each step
         (first order in ``dt`` with a kernel), which needs ``force_midpoint``
-        and refuses a ``dt`` above its stability limit.
+        and refuses a ``dt`` above its stability limit. A value
+        (:class:`vlfs.engine.Newmark`, ...) carries its own parameters.
+    beta, gamma, rho_inf : float, optional
+        The parameters of the scheme named by ``scheme`` (see above).
     x0, v0 : (n,), optional
         Initial displacement and velocity (zero by default).
     output_displacement, output_velocity : (n_outputs, n), optional
@@ -144,8 +83,8 @@ def solve_cummins(
         A state-space fit of ``kernel`` (:func:`vlfs.hydro.statespace.fit_kernel`)
         that replaces the convolution's history; ``kernel[0]`` still gives the
         implicit current-step term.
-    memory_block : int
-        How the exact memory sum is evaluated: 0 (default) chooses from the
+    memory_block : int, optional
+        How the exact memory sum is evaluated: ``None`` (default) chooses from the
         memory length (FFT over the far lags of long memories); ``b >= 1`` is the
         direct sum blocked over ``b`` steps, 1 one kernel pass per step. All give
         the same sum to round-off; only the cost differs. Not used with
@@ -158,60 +97,48 @@ def solve_cummins(
     InputError
         A bad shape, dtype, layout or non-finite value (the message names the
         argument), ``dt <= 0``, a mass that is not symmetric positive definite,
-        a ``dt`` above the stability limit of ``scheme="rk4"``.
+        a scheme parameter the scheme does not take, a ``dt`` above the
+        stability limit of ``scheme="rk4"``.
     SingularMatrixError
         The effective matrix cannot be factorised.
     DivergenceError
         The state became non-finite; ``.step``, ``.time`` and ``.partial``
         (a :class:`CumminsResult` up to the last finite step) tell where.
+
+    Warns
+    -----
+    UserWarning
+        Newmark parameters that are only conditionally stable.
     """
-    arrays = {
-        name: as_float_array(name, value)
-        for name, value in dict(
-            mass=mass,
-            stiffness=stiffness,
-            force=force,
-            damping=damping,
-            kernel=kernel,
-            x0=x0,
-            v0=v0,
-            output_displacement=output_displacement,
-            output_velocity=output_velocity,
-            force_midpoint=force_midpoint,
-        ).items()
-    }
-    if isinstance(memory_block, bool) or not isinstance(memory_block, int) or memory_block < 0:
-        raise InputError(f"memory_block must be an int >= 0 (0: automatic), got {memory_block!r}")
-    beta, gamma = resolve_newmark(scheme, beta, gamma)
-    if scheme == "newmark" and gamma >= 0.5 and 0 < beta < (gamma + 0.5) ** 2 / 4:
-        warnings.warn(
-            f"Newmark with beta = {beta} and gamma = {gamma} is only conditionally stable "
-            f"(unconditional needs beta >= (gamma + 1/2)^2 / 4 = {(gamma + 0.5) ** 2 / 4:g}): "
-            "stiff connectors will make it diverge unless dt resolves them",
-            stacklevel=2,
-        )
-    try:
-        record = _core.solve_cummins(
-            dt=float(dt),
-            scheme=scheme,
-            beta=beta,
-            gamma=gamma,
-            rho_inf=resolve_rho_inf(scheme, rho_inf),
-            store_states=bool(store_states),
-            memory_block=int(memory_block),
-            **arrays,
-            **(
-                {}
-                if state_space is None
-                else dict(
-                    state_space_a=state_space.a,
-                    state_space_b=state_space.b,
-                    state_space_c=state_space.c,
+    if isinstance(scheme, str):
+        scheme = scheme_from_name(scheme, beta=beta, gamma=gamma, rho_inf=rho_inf)
+    else:
+        for name, value in (("beta", beta), ("gamma", gamma), ("rho_inf", rho_inf)):
+            if value is not None:
+                raise InputError(
+                    f"`{name}` goes with a scheme given by name; {scheme!r} carries its own"
                 )
-            ),
-        )
-    except DivergenceError as err:
-        if isinstance(err.partial, dict):
-            err.partial = result_from_record(err.partial, float(dt))
-        raise
-    return result_from_record(dict(record), float(dt))
+    if isinstance(scheme, Newmark):
+        beta, gamma = scheme.beta, scheme.gamma
+        if beta < (gamma + 0.5) ** 2 / 4:
+            warnings.warn(
+                f"Newmark with beta = {beta} and gamma = {gamma} is only conditionally stable "
+                f"(unconditional needs beta >= (gamma + 1/2)^2 / 4 = {(gamma + 0.5) ** 2 / 4:g}): "
+                "stiff connectors will make it diverge unless dt resolves them",
+                stacklevel=2,
+            )
+    model = Model(
+        mass,
+        stiffness,
+        dt,
+        damping=damping,
+        kernel=kernel,
+        state_space=state_space,
+        output_displacement=output_displacement,
+        output_velocity=output_velocity,
+        scheme=scheme,
+        memory_block=memory_block,
+    )
+    return model.simulate(
+        force, x0=x0, v0=v0, store_states=store_states, force_midpoint=force_midpoint
+    )

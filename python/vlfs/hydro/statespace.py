@@ -33,8 +33,9 @@ The realisation is in real modal form: ``a`` is block diagonal with 1 x 1 (real
 pole ``p``) and 2 x 2 (``[[re, -im], [im, re]]``, complex pair ``re +/- i im``) modes,
 its connected components; each mode's ``b`` holds a single 1 (its first row, in the
 column of the entry's input DOF) and its ``c`` columns are nonzero only in the entry's
-output DOF row. A step costs about ``3.5 q`` multiply-adds for ``q`` states when that
-structure is used (``q^2`` when ``a`` is taken as dense).
+output DOF row. :meth:`StateSpace.modes` gives the fit mode by mode, as the engine takes
+it: a step then costs about ``3.5 q`` multiply-adds for ``q`` states (``q^2`` were ``a``
+taken as dense).
 """
 
 from __future__ import annotations
@@ -68,6 +69,23 @@ HANKEL_SIZE = 1500
 #: the paper's connector loads within 1% RMS of the convolution over 600 s (0.6% in
 #: x at 0 deg, where the slow surge of the chain makes 5e-3 give 4.5%).
 DEFAULT_TOLERANCE = 1e-3
+
+
+class Modes(NamedTuple):
+    """A fit in real modal form, mode by mode (:meth:`StateSpace.modes`), on ``dofs`` DOFs.
+
+    Mode ``k`` is the real pole ``pole[k]`` (imaginary part 0, one state ``z``) or the
+    pair ``pole[k]``, ``conj(pole[k])`` (two states, ``z <- [[re, -im], [im, re]] z``);
+    each step adds the velocity of DOF ``input[k]`` (m/s, rad/s) to its first state and
+    adds ``residue[k, 0] z_1 + residue[k, 1] z_2`` to the memory history of DOF
+    ``output[k]`` (N, N m; a real pole's second residue is 0).
+    """
+
+    dofs: int
+    pole: np.ndarray
+    residue: np.ndarray
+    input: np.ndarray
+    output: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -144,6 +162,80 @@ class StateSpace:
             shapes = f"a {fit.a.shape}, b {fit.b.shape}, c {fit.c.shape}, orders {states}"
             raise ValueError(f"inconsistent shapes: {shapes}")
         return fit
+
+    def modes(self) -> Modes:
+        """The fit's modes, in the order of ``a``'s diagonal.
+
+        Each entry of ``orders`` is a run of modes along ``a``'s diagonal, read by
+        ``blocks``' output DOF from its input DOF; a mode is a pair where its block is
+        2 x 2 (``a[k + 1, k] = im != 0``). Modes that no output reads (zero residues)
+        are left out: they change no history.
+
+        Returns
+        -------
+        Modes
+            Poles, residues (N, N m per m/s, rad/s), input and output DOFs.
+
+        Raises
+        ------
+        InputError
+            ``a``, ``b`` and ``c`` are not in this real modal form (a fit not made by
+            :func:`fit_kernel`).
+        """
+        a, b, c = self.a, self.b, self.c
+        q, n = b.shape
+        if a.shape != (q, q) or c.shape != (n, q) or sum(self.orders) != q:
+            raise InputError(
+                f"inconsistent state-space fit: a {a.shape}, b {b.shape}, "
+                f"c {c.shape}, orders adding up to {sum(self.orders)}"
+            )
+        if len(self.blocks) != len(self.orders):
+            raise InputError("a state-space fit without its entries' DOFs (`blocks`) has no modes")
+        poles, residues, inputs, outputs = [], [], [], []
+        # Nonzeros of a, b and c inside the modes' blocks, to show there are no others.
+        inside = [0, 0, 0]
+        start = 0
+        for order, (output, into) in zip(self.orders, self.blocks, strict=True):
+            k = start
+            while k < start + order:
+                pair = k + 1 < start + order and a[k + 1, k] != 0.0
+                size = 2 if pair else 1
+                block = a[k : k + size, k : k + size]
+                re, im = block[0, 0], (block[1, 0] if pair else 0.0)
+                modal = np.array([[re, -im], [im, re]])[:size, :size]
+                unit = np.zeros(size)
+                unit[0] = 1.0
+                if not (
+                    np.array_equal(block, modal) and np.array_equal(b[k : k + size, into], unit)
+                ):
+                    raise InputError(
+                        f"state {k} of the state-space fit is not in real modal form "
+                        "(a 1 x 1 or [[re, -im], [im, re]] block of a, one 1 in b)"
+                    )
+                residue = np.zeros(2)
+                residue[:size] = c[output, k : k + size]
+                inside[0] += int(np.count_nonzero(block))
+                inside[1] += 1
+                inside[2] += int(np.count_nonzero(residue))
+                if residue.any():
+                    poles.append(complex(re, im))
+                    residues.append(residue)
+                    inputs.append(into)
+                    outputs.append(output)
+                k += size
+            start += order
+        if [np.count_nonzero(m) for m in (a, b, c)] != inside:
+            raise InputError(
+                "the state-space fit is not in real modal form: a, b or c has nonzeros "
+                "outside its modes' blocks"
+            )
+        return Modes(
+            n,
+            np.array(poles, dtype=np.complex128),
+            np.array(residues, dtype=np.float64).reshape(-1, 2),
+            np.array(inputs, dtype=np.int64),
+            np.array(outputs, dtype=np.int64),
+        )
 
     def markov(self, lags: int) -> np.ndarray:
         """``c a^(k-1) b`` for ``k = 1 .. lags``, shape (lags, n, n)."""

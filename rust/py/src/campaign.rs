@@ -1,167 +1,323 @@
-//! `run_campaign`: many seeds of one model on Rust threads, in lock-step
-//! groups of 8 seeds a thread (`vlfs_core::campaign`), the GIL released while
-//! they run; Ctrl-C cancels them, `progress` hears of each finished seed.
+//! Seed campaigns of a model: the seeds' waves and the schedule they share as
+//! Python objects, and `Model.run_seeds`, which steps the seeds on Rust threads
+//! in lock-step groups of 8 a thread (`vlfs_core::campaign`), the GIL
+//! released while they run; Ctrl-C cancels them, `progress` hears of each
+//! finished seed.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
-use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{Complex64, PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
-use vlfs_core::campaign::{Harmonics, Schedule, run_seeds};
-use vlfs_core::{Error, Model};
+use pyo3::types::{PyDict, PyTuple};
+use vlfs_core::campaign::{self, Harmonics, SeedOutcome, SeedRun, Window};
+use vlfs_core::{ArrayView, error::guarded};
 
-use crate::arrays::{array, optional, view};
-use crate::errors::{core_error, described_error, input_error};
-use crate::model::{ModelArrays, ModelObjects};
-use crate::solve::scheme_from;
+use crate::arrays::copied;
+use crate::errors::{Error, Result, input_error};
 
-/// Steps every seed of `omega` (n_seeds, n_c) with complex amplitudes
-/// `amplitude_real` + i `amplitude_imag` (n_seeds, n_c, n) and returns the
-/// statistics of the outputs, (n_cases, n_seeds, n_outputs): case 0 the outputs,
-/// case 1 (with `offset_output`, (m, n_outputs) from sample `offset_start`) the
-/// outputs plus the offset (see `vlfs.montecarlo`, which documents it).
-#[pyfunction]
-#[pyo3(signature = (mass, stiffness, dt, omega, amplitude_real, amplitude_imag, n_steps, *,
-    damping=None, kernel=None, output_displacement=None, output_velocity=None,
-    scheme="newmark", beta=0.25, gamma=0.5, rho_inf=0.8, ramp=0.0, discard=0,
-    extra_start=0, extra_force=None, offset_start=0, offset_output=None, threads=1, record=Vec::new(), progress=None, memory_block=0, state_space_a=None, state_space_b=None,
-    state_space_c=None, peaks=0))]
-#[allow(clippy::too_many_arguments)]
-pub fn run_campaign<'py>(
-    py: Python<'py>,
-    mass: &Bound<'py, PyAny>,
-    stiffness: &Bound<'py, PyAny>,
-    dt: f64,
-    omega: &Bound<'py, PyAny>,
-    amplitude_real: &Bound<'py, PyAny>,
-    amplitude_imag: &Bound<'py, PyAny>,
+/// What every seed of a campaign shares besides the model.
+///
+/// Parameters
+/// ----------
+/// n_steps : int
+///     Samples of each seed's record, t = 0 included (>= 2).
+/// ramp : float
+///     Length (s) of the cosine start-up ramp of the wave force; 0 for none.
+/// discard : int
+///     Samples left out of the statistics from the start (fewer than ``n_steps``).
+/// offset_start : int
+///     The sample ``offset``'s first row is added at.
+/// offset : (m, n_outputs) array, optional
+///     Outputs added to every seed's from ``offset_start`` on, for a second set of
+///     statistics (the response to a deterministic load, by superposition).
+/// peaks : int
+///     How many of the largest cycle peaks of each output to keep (at most
+///     ``n_steps / 2``; 0 for none).
+///
+/// Raises
+/// ------
+/// InputError
+///     A count, the ramp or ``offset`` out of range, named in the message.
+#[pyclass(frozen, module = "vlfs.engine")]
+pub struct Schedule {
     n_steps: usize,
-    damping: Option<&Bound<'py, PyAny>>,
-    kernel: Option<&Bound<'py, PyAny>>,
-    output_displacement: Option<&Bound<'py, PyAny>>,
-    output_velocity: Option<&Bound<'py, PyAny>>,
-    scheme: &str,
-    beta: f64,
-    gamma: f64,
-    rho_inf: f64,
     ramp: f64,
     discard: usize,
-    extra_start: usize,
-    extra_force: Option<&Bound<'py, PyAny>>,
+    offset: Option<Offset>,
     offset_start: usize,
-    offset_output: Option<&Bound<'py, PyAny>>,
-    threads: usize,
-    record: Vec<bool>,
-    progress: Option<&Bound<'py, PyAny>>,
-    memory_block: usize,
-    state_space_a: Option<&Bound<'py, PyAny>>,
-    state_space_b: Option<&Bound<'py, PyAny>>,
-    state_space_c: Option<&Bound<'py, PyAny>>,
     peaks: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let scheme = scheme_from(py, scheme, beta, gamma, rho_inf)?;
-    let arrays = ModelArrays::new(
-        py,
-        ModelObjects {
-            mass,
-            stiffness,
-            damping,
-            kernel,
-            output_displacement,
-            output_velocity,
-            state_space: [state_space_a, state_space_b, state_space_c],
-        },
-    )?;
-    let omega = array(py, "omega", omega)?;
-    let real = array(py, "amplitude_real", amplitude_real)?;
-    let imag = array(py, "amplitude_imag", amplitude_imag)?;
-    let extra_force = optional(py, "extra_force", extra_force)?;
-    let offset_output = optional(py, "offset_output", offset_output)?;
-    let inputs = arrays.inputs(dt, scheme, memory_block);
-    let model = Model::new(&inputs).map_err(|e| core_error(py, e, None))?;
-    let n = model.n;
-    let (o_shape, r_shape) = (omega.shape(), real.shape());
-    if o_shape.len() != 2 || r_shape != [o_shape[0], o_shape[1], n] || imag.shape() != r_shape {
-        return Err(input_error(
-            py,
-            format!(
-                "`omega` must be (n_seeds, n_components) and `amplitude_real`, `amplitude_imag` \
-                 (n_seeds, n_components, {n}); got {o_shape:?}, {r_shape:?}, {:?}",
-                imag.shape()
-            ),
-        ));
+}
+
+/// The offset rows of a [`Schedule`], row-major `(m, n_outputs)`.
+struct Offset {
+    rows: Vec<f64>,
+    shape: Vec<usize>,
+}
+
+impl Schedule {
+    /// The core's view of it.
+    fn core(&self) -> campaign::Schedule<'_> {
+        campaign::Schedule {
+            n_steps: self.n_steps,
+            ramp: self.ramp,
+            discard: self.discard,
+            extra: None,
+            offset: self.offset.as_ref().map(|o| Window {
+                start: self.offset_start,
+                rows: ArrayView::new(&o.rows, &o.shape),
+            }),
+            peaks: self.peaks,
+        }
     }
-    let (n_seeds, n_c) = (o_shape[0], o_shape[1]);
-    let (omega, real, imag) = (view(&omega).data, view(&real).data, view(&imag).data);
-    let seeds: Vec<Harmonics> = (0..n_seeds)
-        .map(|s| Harmonics {
-            omega: &omega[s * n_c..(s + 1) * n_c],
-            real: &real[s * n_c * n..(s + 1) * n_c * n],
-            imag: &imag[s * n_c * n..(s + 1) * n_c * n],
+}
+
+#[pymethods]
+impl Schedule {
+    #[new]
+    #[pyo3(signature = (n_steps, *, ramp=0.0, discard=0, offset_start=0, offset=None, peaks=0))]
+    fn new(
+        n_steps: usize,
+        ramp: f64,
+        discard: usize,
+        offset_start: usize,
+        offset: Option<&Bound<'_, PyAny>>,
+        peaks: usize,
+    ) -> Result<Self> {
+        let offset = offset
+            .filter(|o| !o.is_none())
+            .map(|o| copied::<f64>("offset", "float64", o))
+            .transpose()?
+            .map(|(rows, shape)| Offset { rows, shape });
+        let schedule = Self {
+            n_steps,
+            ramp,
+            discard,
+            offset,
+            offset_start,
+            peaks,
+        };
+        schedule.core().check()?;
+        Ok(schedule)
+    }
+
+    #[getter]
+    fn n_steps(&self) -> usize {
+        self.n_steps
+    }
+
+    /// Ramp length (s).
+    #[getter]
+    fn ramp(&self) -> f64 {
+        self.ramp
+    }
+
+    #[getter]
+    fn discard(&self) -> usize {
+        self.discard
+    }
+
+    #[getter]
+    fn offset_start(&self) -> usize {
+        self.offset_start
+    }
+
+    /// The offset rows, a copy (``None`` without).
+    #[getter]
+    fn offset<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.offset
+            .as_ref()
+            .map(|o| {
+                Ok(PyArray1::from_slice(py, &o.rows)
+                    .reshape(&o.shape[..])?
+                    .into_any())
+            })
+            .transpose()
+    }
+
+    #[getter]
+    fn peaks(&self) -> usize {
+        self.peaks
+    }
+
+    fn __repr__(&self) -> String {
+        let offset = match &self.offset {
+            Some(o) => format!("array of shape {:?}", o.shape),
+            None => "None".into(),
+        };
+        format!(
+            "Schedule({}, ramp={}, discard={}, offset_start={}, offset={offset}, peaks={})",
+            self.n_steps, self.ramp, self.discard, self.offset_start, self.peaks
+        )
+    }
+
+    /// The constructor's arguments, for pickling.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let options = PyDict::new(py);
+        options.set_item("ramp", self.ramp)?;
+        options.set_item("discard", self.discard)?;
+        options.set_item("offset_start", self.offset_start)?;
+        options.set_item("offset", self.offset(py)?)?;
+        options.set_item("peaks", self.peaks)?;
+        ((self.n_steps,), options).into_pyobject(py)
+    }
+}
+
+/// The waves of a batch of campaign seeds: seed ``s``'s force is
+/// ``sum_j Re{amplitude[s, j] exp(i omega[s, j] t)}``, ramped as the schedule says.
+///
+/// Parameters
+/// ----------
+/// omega : (n_seeds, n_components) array
+///     Frequencies (rad/s).
+/// amplitude : (n_seeds, n_components, n) complex array
+///     Complex force amplitudes (N, N m) on the model's DOFs.
+///
+/// Raises
+/// ------
+/// InputError
+///     A shape, dtype or non-finite value, named in the message.
+#[pyclass(frozen, module = "vlfs.engine")]
+pub struct SeedWaves {
+    omega: Vec<f64>,
+    real: Vec<f64>,
+    imag: Vec<f64>,
+    /// `(n_seeds, n_components, n)`.
+    shape: [usize; 3],
+}
+
+impl SeedWaves {
+    /// Each seed's components.
+    fn harmonics(&self) -> Vec<Harmonics<'_>> {
+        let [n_seeds, n_c, n] = self.shape;
+        (0..n_seeds)
+            .map(|s| Harmonics {
+                omega: &self.omega[s * n_c..(s + 1) * n_c],
+                real: &self.real[s * n_c * n..(s + 1) * n_c * n],
+                imag: &self.imag[s * n_c * n..(s + 1) * n_c * n],
+            })
+            .collect()
+    }
+}
+
+/// The error of an array whose element `at` (in C order) is not finite.
+fn non_finite(name: &str, at: usize) -> Error {
+    input_error(format!(
+        "`{name}` must be finite, but its element {at} (in C order) is not"
+    ))
+}
+
+#[pymethods]
+impl SeedWaves {
+    #[new]
+    fn new(omega: &Bound<'_, PyAny>, amplitude: &Bound<'_, PyAny>) -> Result<Self> {
+        let (omega, o_shape) = copied::<f64>("omega", "float64", omega)?;
+        let (amplitude, a_shape) = copied::<Complex64>("amplitude", "complex128", amplitude)?;
+        if o_shape.len() != 2 || a_shape.len() != 3 || a_shape[..2] != o_shape[..] {
+            return Err(input_error(format!(
+                "`omega` must be (n_seeds, n_components) and `amplitude` (n_seeds, \
+                 n_components, n); got {o_shape:?} and {a_shape:?}"
+            )));
+        }
+        if let Some(at) = omega.iter().position(|w| !w.is_finite()) {
+            return Err(non_finite("omega", at));
+        }
+        if let Some(at) = amplitude
+            .iter()
+            .position(|a| !(a.re.is_finite() && a.im.is_finite()))
+        {
+            return Err(non_finite("amplitude", at));
+        }
+        Ok(Self {
+            omega,
+            real: amplitude.iter().map(|a| a.re).collect(),
+            imag: amplitude.iter().map(|a| a.im).collect(),
+            shape: [a_shape[0], a_shape[1], a_shape[2]],
         })
-        .collect();
-    let schedule = Schedule {
-        n_steps,
-        ramp,
-        discard,
-        extra: extra_force.as_ref().map(|f| (extra_start, view(f))),
-        offset: offset_output.as_ref().map(|o| (offset_start, view(o))),
-        peaks,
-    };
-
-    let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
-    let mut interrupted = None;
-    let outcomes = std::thread::scope(|scope| {
-        let worker =
-            scope.spawn(|| run_seeds(&model, &schedule, &seeds, &record, threads, &cancel, &done));
-        let mut reported = 0;
-        while !worker.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
-            if interrupted.is_none()
-                && let Err(err) = py.check_signals()
-            {
-                cancel.store(true, Ordering::Relaxed);
-                interrupted = Some(err);
-            }
-            let now = done.load(Ordering::Relaxed);
-            if let (Some(callback), true) = (progress, now > reported) {
-                if let Err(err) = callback.call1((now - reported,)) {
-                    cancel.store(true, Ordering::Relaxed);
-                    interrupted.get_or_insert(err);
-                }
-                reported = now;
-            }
-        }
-        let remaining = done.load(Ordering::Relaxed) - reported;
-        if let (Some(callback), true) = (progress, remaining > 0 && interrupted.is_none()) {
-            let _ = callback.call1((remaining,));
-        }
-        worker.join()
-    });
-    if let Some(err) = interrupted {
-        return Err(err);
     }
-    let outcomes = outcomes.map_err(|_| input_error(py, "a campaign thread panicked".into()))?;
 
-    let (n_out, n_cases) = (model.n_outputs, 1 + usize::from(schedule.offset.is_some()));
+    /// Number of seeds.
+    #[getter]
+    fn n_seeds(&self) -> usize {
+        self.shape[0]
+    }
+
+    /// Number of wave components a seed.
+    #[getter]
+    fn n_components(&self) -> usize {
+        self.shape[1]
+    }
+
+    /// Number of DOFs of the amplitudes.
+    #[getter]
+    fn n(&self) -> usize {
+        self.shape[2]
+    }
+
+    fn __repr__(&self) -> String {
+        let [n_seeds, n_c, n] = self.shape;
+        format!("SeedWaves({n_seeds} seeds, {n_c} components, {n} DOFs)")
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let this = slf.get();
+        let [n_seeds, n_c, _] = this.shape;
+        let amplitude: Vec<Complex64> = this
+            .real
+            .iter()
+            .zip(&this.imag)
+            .map(|(&re, &im)| Complex64::new(re, im))
+            .collect();
+        let arguments = (
+            PyArray1::from_slice(py, &this.omega).reshape([n_seeds, n_c])?,
+            PyArray1::from_vec(py, amplitude).reshape(this.shape)?,
+        );
+        (slf.get_type(), arguments).into_pyobject(py)
+    }
+}
+
+/// `model.run_seeds` (see `Model::run_seeds`).
+pub fn run_seeds<'py>(
+    model: &vlfs_core::Model,
+    seeds: &Bound<'py, SeedWaves>,
+    schedule: &Bound<'py, Schedule>,
+    threads: usize,
+    record: &[bool],
+    progress: Option<&Bound<'py, PyAny>>,
+) -> Result<Bound<'py, PyDict>> {
+    let py = seeds.py();
+    let (seeds, schedule) = (seeds.get(), schedule.get());
+    let (n, [n_seeds, n_c, n_seeds_dofs]) = (model.n(), seeds.shape);
+    if n_seeds_dofs != n {
+        return Err(input_error(format!(
+            "`amplitude` must have shape (n_seeds, n_components, {n}) for this model, \
+             got ({n_seeds}, {n_c}, {n_seeds_dofs})"
+        )));
+    }
+    let harmonics = seeds.harmonics();
+    let core_schedule = schedule.core();
+    let runs = run_detached(py, progress, |cancel, done| {
+        campaign::run_seeds(
+            model,
+            &core_schedule,
+            &harmonics,
+            record,
+            threads,
+            cancel,
+            done,
+        )
+    })?;
+
+    let (n_out, peaks) = (model.n_outputs(), schedule.peaks);
+    let n_cases = 1 + usize::from(schedule.offset.is_some());
     // Case by case, seed after seed: max, min, mean, std, the kept peaks (NaN
     // where an output had fewer cycles) and the cycle counts.
     let mut columns = vec![vec![Vec::new(); 4]; n_cases];
     let mut kept = vec![Vec::new(); n_cases];
     let mut cycles = vec![Vec::new(); n_cases];
     let histories = PyDict::new(py);
-    for (s, outcome) in outcomes.into_iter().enumerate() {
-        let run = match outcome {
-            Ok(run) => run,
-            Err(Error::Cancelled) => {
-                return Err(input_error(py, format!("seed {s} was cancelled")));
-            }
-            Err(err) => {
-                let message = format!("seed {s}: {err}");
-                return Err(described_error(py, err, message, None));
-            }
-        };
+    for (s, run) in runs.into_iter().enumerate() {
         for (case, stats) in run.statistics.into_iter().enumerate() {
             for output in &stats.peaks {
                 kept[case].extend(output.iter().copied());
@@ -176,30 +332,91 @@ pub fn run_campaign<'py>(
             }
         }
         if !run.history.is_empty() {
-            histories.set_item(
-                s,
-                PyArray1::from_vec(py, run.history).reshape([n_steps, n_out])?,
-            )?;
+            let history = PyArray1::from_vec(py, run.history);
+            histories.set_item(s, history.reshape([schedule.n_steps, n_out])?)?;
         }
     }
     let out = PyDict::new(py);
     for (k, name) in ["max", "min", "mean", "std"].into_iter().enumerate() {
         let column: Vec<f64> = columns.iter().flat_map(|case| case[k].clone()).collect();
-        out.set_item(
-            name,
-            PyArray1::from_vec(py, column).reshape([n_cases, n_seeds, n_out])?,
-        )?;
+        let column = PyArray1::from_vec(py, column);
+        out.set_item(name, column.reshape([n_cases, n_seeds, n_out])?)?;
     }
     if peaks > 0 {
-        out.set_item(
-            "peaks",
-            PyArray1::from_vec(py, kept.concat()).reshape([n_cases, n_seeds, n_out, peaks])?,
-        )?;
-        out.set_item(
-            "cycles",
-            PyArray1::from_vec(py, cycles.concat()).reshape([n_cases, n_seeds, n_out])?,
-        )?;
+        let kept = PyArray1::from_vec(py, kept.concat());
+        out.set_item("peaks", kept.reshape([n_cases, n_seeds, n_out, peaks])?)?;
+        let cycles = PyArray1::from_vec(py, cycles.concat());
+        out.set_item("cycles", cycles.reshape([n_cases, n_seeds, n_out])?)?;
     }
     out.set_item("histories", histories)?;
     Ok(out)
+}
+
+/// `work` (the seeds of a campaign) on a thread of its own, the GIL released:
+/// every 20 ms Ctrl-C is checked (and cancels the seeds) and, until then or
+/// until it raises (which cancels them too), `progress` is called with the
+/// number of seeds finished since. Returns every seed's run,
+/// or the first seed's error, the interruption, or `progress`'s exception; a
+/// panic is an internal error (a `RuntimeError`).
+fn run_detached(
+    py: Python<'_>,
+    progress: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce(&AtomicBool, &AtomicUsize) -> Vec<SeedOutcome> + Send,
+) -> Result<Vec<SeedRun>> {
+    let (cancel, done) = (AtomicBool::new(false), AtomicUsize::new(0));
+    let mut interrupted = None;
+    let outcomes = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| guarded(|| work(&cancel, &done)));
+        let mut reported = 0;
+        while !worker.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(20)));
+            if interrupted.is_none()
+                && let Err(err) = py.check_signals()
+            {
+                cancel.store(true, Ordering::Relaxed);
+                interrupted = Some(err);
+            }
+            let now = done.load(Ordering::Relaxed);
+            if let (Some(callback), true) = (progress, now > reported && interrupted.is_none()) {
+                if let Err(err) = callback.call1((now - reported,)) {
+                    cancel.store(true, Ordering::Relaxed);
+                    interrupted.get_or_insert(err);
+                }
+                reported = now;
+            }
+        }
+        let remaining = done.load(Ordering::Relaxed).saturating_sub(reported);
+        if let (Some(callback), true) = (progress, remaining > 0 && interrupted.is_none()) {
+            let _ = callback.call1((remaining,));
+        }
+        worker.join()
+    });
+    if let Some(err) = interrupted {
+        return Err(err.into());
+    }
+    let outcomes = match outcomes {
+        Ok(outcomes) => outcomes?,
+        Err(_) => {
+            return Err(vlfs_core::Error::Internal {
+                message: "a campaign thread panicked".into(),
+            }
+            .into());
+        }
+    };
+    outcomes
+        .into_iter()
+        .enumerate()
+        .map(|(seed, outcome)| outcome.map_err(|error| Error::Seed { seed, error }))
+        .collect()
+}
+
+/// A campaign whose every group panics: how a bug in the stepping comes back
+/// (a `RuntimeError` saying it is one), for the tests.
+#[pyfunction]
+#[pyo3(signature = (threads=2))]
+pub fn _panicking_campaign(py: Python<'_>, threads: usize) -> Result<()> {
+    run_detached(py, None, |cancel, done| {
+        campaign::panicking_campaign(11, threads, cancel, done)
+    })?;
+    Ok(())
 }

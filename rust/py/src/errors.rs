@@ -1,49 +1,74 @@
-//! Core errors as `vlfs.errors` exceptions.
+//! Errors the pyo3 way: the `vlfs.errors` classes imported once, and a core
+//! error turned into the exception that fits it by `From`, so `?` raises it.
+//! A panic or an internal failure is a `RuntimeError` saying it is a bug; a
+//! cancellation, `KeyboardInterrupt`.
 
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
-use vlfs_core::Error;
 
-/// An instance of `vlfs.errors.<class>` built from `args`, as a `PyErr`.
-pub fn vlfs_error<'py>(py: Python<'py>, class: &str, args: Bound<'py, PyTuple>) -> PyErr {
-    let made = py
-        .import("vlfs.errors")
-        .and_then(|module| module.getattr(class))
-        .and_then(|class| class.call1(args));
-    match made {
-        Ok(exception) => PyErr::from_value(exception),
-        Err(err) => err,
+pyo3::import_exception!(vlfs.errors, InputError);
+pyo3::import_exception!(vlfs.errors, SingularMatrixError);
+pyo3::import_exception!(vlfs.errors, DivergenceError);
+
+/// Why a call of the binding failed.
+#[derive(Debug)]
+pub enum Error {
+    /// The core refused the input or stopped.
+    Core(vlfs_core::Error),
+    /// The core stopped on one seed of a campaign (its position in the call).
+    Seed {
+        seed: usize,
+        error: vlfs_core::Error,
+    },
+    /// A Python exception, raised as it is.
+    Python(PyErr),
+}
+
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl From<vlfs_core::Error> for Error {
+    fn from(error: vlfs_core::Error) -> Self {
+        Error::Core(error)
     }
 }
 
-pub fn input_error(py: Python<'_>, message: String) -> PyErr {
-    match PyTuple::new(py, [message]) {
-        Ok(args) => vlfs_error(py, "InputError", args),
-        Err(err) => err,
+impl From<PyErr> for Error {
+    fn from(error: PyErr) -> Self {
+        Error::Python(error)
     }
 }
 
-pub fn core_error(py: Python<'_>, err: Error, partial: Option<Bound<'_, PyDict>>) -> PyErr {
-    let message = err.to_string();
-    described_error(py, err, message, partial)
+impl From<Error> for PyErr {
+    fn from(error: Error) -> Self {
+        match error {
+            Error::Python(err) => err,
+            Error::Core(error) => {
+                let message = error.to_string();
+                raised(error, message, None)
+            }
+            Error::Seed { seed, error } => {
+                let message = format!("seed {seed}: {error}");
+                raised(error, message, None)
+            }
+        }
+    }
 }
 
-/// A core error raised as the exception that fits it, with `message`.
-pub fn described_error(
-    py: Python<'_>,
-    err: Error,
-    message: String,
-    partial: Option<Bound<'_, PyDict>>,
-) -> PyErr {
-    match err {
-        Error::Diverged { step, time } => match (message, step, time, partial).into_pyobject(py) {
-            Ok(args) => vlfs_error(py, "DivergenceError", args),
-            Err(err) => err,
-        },
-        Error::SingularEffectiveMatrix { .. } => match PyTuple::new(py, [message]) {
-            Ok(args) => vlfs_error(py, "SingularMatrixError", args),
-            Err(err) => err,
-        },
-        _ => input_error(py, message),
+/// `InputError(message)`.
+pub fn input_error(message: String) -> Error {
+    Error::Python(InputError::new_err(message))
+}
+
+/// The exception of a core `error` with `message`; a divergence carries
+/// `partial` (what was computed before it) when there is one.
+pub fn raised(error: vlfs_core::Error, message: String, partial: Option<Py<PyAny>>) -> PyErr {
+    match error {
+        vlfs_core::Error::Diverged { step, time } => {
+            DivergenceError::new_err((message, step, time, partial))
+        }
+        vlfs_core::Error::SingularEffectiveMatrix { .. } => SingularMatrixError::new_err(message),
+        vlfs_core::Error::Cancelled => PyKeyboardInterrupt::new_err(message),
+        vlfs_core::Error::Internal { .. } => PyRuntimeError::new_err(message),
+        _ => InputError::new_err(message),
     }
 }
