@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import vlfs
 import vlfs.reference
-from vlfs import _core
+from vlfs import engine
 from vlfs.montecarlo import _Campaign
 from vlfs.scenario import Scenario
 from vlfs.simulate import wave_force
@@ -66,17 +66,24 @@ def campaign_rate(
     the best of ``repeats`` full runs minus the best of as many runs of 1,300
     steps (set-up and start-up), taken in turns (so a slow spell of the host
     falls on both), over the steps in between."""
-    arguments = campaign.arguments(list(range(seeds)))
-    schedule = dict(campaign.schedule(), discard=0)
+    waves = engine.SeedWaves(**campaign.arguments(list(range(seeds))))
+    arrays = ("damping", "kernel", "output_displacement", "output_velocity")
+    model = engine.Model(
+        campaign.model["mass"],
+        campaign.model["stiffness"],
+        campaign.dt,
+        **{name: campaign.model[name] for name in arrays},
+        state_space=campaign.fit,
+        scheme=campaign.scheme,
+        **options,
+    )
 
     def seconds(n_steps: int) -> float:
-        start = time.perf_counter()
-        _core.run_campaign(
-            **{**schedule, "n_steps": n_steps},
-            **arguments,
-            threads=threads,
-            **options,
+        schedule = engine.Schedule(
+            n_steps, ramp=campaign.ramp, offset_start=campaign.offset_start, offset=campaign.offset
         )
+        start = time.perf_counter()
+        model.run_seeds(waves, schedule, threads=threads)
         return time.perf_counter() - start
 
     short = 1300
@@ -164,7 +171,7 @@ def main() -> None:
     variants = [
         ("Rust direct", {"memory_block": 1}),
         ("Rust blocked (32 steps)", {"memory_block": 32}),
-        ("Rust fast exact (FFT far lags)", {"memory_block": 0}),
+        ("Rust fast exact (FFT far lags)", {"memory_block": None}),
     ]
     cases = dict.fromkeys([label for label, _ in variants], campaign)
     fits = []

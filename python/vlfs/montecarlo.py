@@ -40,11 +40,10 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import _core
+from . import engine
 from .errors import InputError
 from .scenario import Scenario
 from .simulate import DIRECTIONS, memory_lags, model_arrays, radiation_attributes, radiation_fit
-from .solver import resolve_newmark, resolve_rho_inf
 from .structure import Structure
 from .study import write_atomically
 
@@ -127,23 +126,34 @@ class _Campaign:
                 f'{scenario.source}: [solver] scheme = "rk4" (explicit, for cross-checks with '
                 'WEC-Sim) is for vlfs.simulate; campaigns use "newmark" or "generalized-alpha"'
             )
-        scheme = self.model["scheme"]
-        self.model["rho_inf"] = resolve_rho_inf(scheme, self.model["rho_inf"])
-        self.model["beta"], self.model["gamma"] = resolve_newmark(
-            scheme, self.model["beta"], self.model["gamma"]
+        self.scheme = engine.scheme_from_name(
+            self.model.pop("scheme"),
+            beta=self.model.pop("beta"),
+            gamma=self.model.pop("gamma"),
+            rho_inf=self.model.pop("rho_inf"),
         )
         self.fit = radiation_fit(scenario, self.model["kernel"])
-        if self.fit is not None:
-            self.model.update(
-                state_space_a=self.fit.a, state_space_b=self.fit.b, state_space_c=self.fit.c
-            )
+        self.engine = engine.Model(
+            self.model["mass"],
+            self.model["stiffness"],
+            self.dt,
+            damping=self.model["damping"],
+            kernel=self.model["kernel"],
+            state_space=self.fit,
+            output_displacement=self.model["output_displacement"],
+            output_velocity=self.model["output_velocity"],
+            scheme=self.scheme,
+        )
         self.cases = ["waves", "waves+impact"] if scenario.impacts else ["waves"]
         self.offset_start, self.offset = self._impact_response()
 
     def schedule(self) -> dict[str, Any]:
-        """The engine's arguments shared by every seed."""
+        """What every seed's results depend on besides its waves (a checkpoint's key)."""
+        fit = {} if self.fit is None else dict(a=self.fit.a, b=self.fit.b, c=self.fit.c)
         shared = dict(
             self.model,
+            **fit,
+            scheme=self.scheme,
             dt=self.dt,
             n_steps=self.n_steps,
             ramp=self.ramp,
@@ -152,6 +162,17 @@ class _Campaign:
             offset_output=self.offset,
         )
         return {k: v for k, v in shared.items() if v is not None}
+
+    def engine_schedule(self, peaks: int) -> engine.Schedule:
+        """The engine's schedule of every seed, keeping ``peaks`` cycle peaks."""
+        return engine.Schedule(
+            self.n_steps,
+            ramp=self.ramp,
+            discard=self.discard,
+            offset_start=self.offset_start,
+            offset=self.offset,
+            peaks=peaks,
+        )
 
     def _impact_response(self) -> tuple[int, np.ndarray | None]:
         """First sample and the connector outputs (m, n_outputs) from there on of
@@ -164,9 +185,8 @@ class _Campaign:
             return 0, np.zeros((1, self.model["output_displacement"].shape[0]))
         full = np.zeros((self.n_steps, force.shape[1]))
         full[start : start + force.shape[0]] = force
-        model = {k: v for k, v in self.model.items() if v is not None}
-        still = _core.solve_cummins(**model, force=full, dt=self.dt, store_states=False)
-        return start, np.ascontiguousarray(still["output"][start:])
+        still = self.engine.simulate(full, store_states=False)
+        return start, np.ascontiguousarray(still.output[start:])
 
     def with_impacts(self, history: np.ndarray) -> np.ndarray:
         """A seed's recorded waves-only outputs (n_steps, n_outputs) plus the impacts'."""
@@ -174,7 +194,9 @@ class _Campaign:
         shifted[self.offset_start :] += self.offset
         return shifted
 
-    def arguments(self, indices: Sequence[int]) -> dict[str, Any]:
+    def arguments(self, indices: Sequence[int]) -> dict[str, np.ndarray]:
+        """The waves of the seeds ``indices``: ``omega`` (n_seeds, n_c) in rad/s and
+        the complex force ``amplitude`` (n_seeds, n_c, n_free) in N and N m."""
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             parts = [_harmonics(self.structure, self.scenario, i) for i in indices]
@@ -184,34 +206,22 @@ class _Campaign:
                 f"e.g.: {caught[0].message}",
                 stacklevel=3,
             )
-        omega = np.ascontiguousarray(np.stack([p[0] for p in parts]))
-        amplitude = np.stack([p[1] for p in parts])
         return dict(
-            omega=omega,
-            amplitude_real=np.ascontiguousarray(amplitude.real),
-            amplitude_imag=np.ascontiguousarray(amplitude.imag),
+            omega=np.stack([p[0] for p in parts]), amplitude=np.stack([p[1] for p in parts])
         )
 
 
 def _run_chunk(
     shared: dict[str, Any],
-    chunk: dict[str, Any],
+    seeds: engine.SeedWaves,
     threads: int,
     record: list[bool],
     progress: Any = None,
 ) -> dict[str, Any]:
-    """One call of the Rust campaign (also what a Dask worker runs; arrays that
-    arrive unaligned from the network are copied into aligned memory)."""
-    arguments = {
-        k: np.require(v, dtype=np.float64, requirements="CA")
-        for k, v in {**shared, **chunk}.items()
-        if isinstance(v, np.ndarray)
-    }
-    options = {k: v for k, v in {**shared, **chunk}.items() if not isinstance(v, np.ndarray)}
-    return dict(
-        _core.run_campaign(
-            **arguments, **options, threads=threads, record=record, progress=progress
-        )
+    """One call of the engine's campaign (also what a Dask worker runs): the
+    ``model`` and ``schedule`` of ``shared`` on ``seeds``."""
+    return shared["model"].run_seeds(
+        seeds, shared["schedule"], threads=threads, record=record, progress=progress
     )
 
 
@@ -374,8 +384,8 @@ def montecarlo(
     campaign = _Campaign(scenario, duration)
     cases = campaign.cases
     chunks = [indices[k : k + batch] for k in range(0, len(indices), batch)]
-    shared = dict(campaign.schedule(), peaks=int(peaks))
-    shared_digest = _digest(shared, __version__)
+    shared_digest = _digest(dict(campaign.schedule(), peaks=int(peaks)), __version__)
+    shared = {"model": campaign.engine, "schedule": campaign.engine_schedule(int(peaks))}
     pieces: dict[int, dict[str, np.ndarray]] = {}
     recorded: dict[tuple[str, int], np.ndarray] = {}
     bar = tqdm(
@@ -413,7 +423,11 @@ def montecarlo(
         if client is None:
             for number, chunk, path, arguments, fingerprint in todo:
                 values = _run_chunk(
-                    shared, arguments, threads, [i in keep for i in chunk], progress=bar.update
+                    shared,
+                    engine.SeedWaves(**arguments),
+                    threads,
+                    [i in keep for i in chunk],
+                    progress=bar.update,
                 )
                 finish(number, chunk, path, fingerprint, values)
         else:
@@ -424,7 +438,7 @@ def montecarlo(
                 client.submit(
                     _run_chunk,
                     shared_future,
-                    arguments,
+                    engine.SeedWaves(**arguments),
                     1,
                     [i in keep for i in chunk],
                     pure=False,

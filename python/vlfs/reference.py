@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .solver import CumminsResult, FloatArray, resolve_rho_inf
+from .engine import scheme_from_name
+from .solver import CumminsResult, FloatArray
 
 
 def scheme_parameters(
@@ -31,7 +32,7 @@ def scheme_parameters(
     """``(alpha_m, alpha_f, beta, gamma)`` of Newmark or Chung-Hulbert generalized-alpha."""
     if scheme == "newmark":
         return 0.0, 0.0, beta, gamma
-    rho = resolve_rho_inf(scheme, rho_inf)
+    rho = scheme_from_name(scheme, rho_inf=rho_inf).rho_inf
     alpha_m = (2 * rho - 1) / (rho + 1)
     alpha_f = rho / (rho + 1)
     return alpha_m, alpha_f, 0.25 * (1 - alpha_m + alpha_f) ** 2, 0.5 - alpha_m + alpha_f
