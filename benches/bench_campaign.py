@@ -31,7 +31,6 @@ give both cases (waves, waves+impact) from one run by superposition.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import platform
 import time
@@ -41,7 +40,8 @@ from pathlib import Path
 import numpy as np
 import vlfs
 import vlfs.reference
-from vlfs.campaign.plan import CampaignPlan
+from vlfs import engine
+from vlfs.campaign.plan import CampaignPlan, schedule_fields
 from vlfs.scenario import Scenario
 from vlfs.scenario_model import ScenarioModel
 
@@ -80,12 +80,13 @@ def campaign_rate(
     falls on both), over the steps in between."""
     plan = plan_of(scenario, duration, seeds, threads)
     model = ScenarioModel.of(scenario, memory_block=memory_block).engine
-    waves = plan.seed_waves(plan.chunks[0])
-    schedule = dataclasses.replace(plan.schedule, discard=0)
+    waves, _ = plan.seed_waves(plan.chunks[0])
+    fields = dict(schedule_fields(plan.schedule), discard=0)
 
     def seconds(n_steps: int) -> float:
+        schedule = engine.Schedule(**{**fields, "n_steps": n_steps})
         start = time.perf_counter()
-        model.run_seeds(waves, dataclasses.replace(schedule, n_steps=n_steps), threads=threads)
+        model.run_seeds(waves, schedule, threads=threads)
         return time.perf_counter() - start
 
     short, n_steps = 1300, plan.schedule.n_steps

@@ -51,7 +51,7 @@ from .declarations import (
     parse_table,
     table_lines,
 )
-from .engine import SCHEME_PARAMETERS, Scheme, scheme_from_name
+from .engine import SCHEMES, Scheme, scheme_from_name
 from .errors import InputError
 from .hydro import DOF_NAMES, HydroDB, read_hydro
 from .hydro.files import WAMIT_SUFFIXES
@@ -461,7 +461,7 @@ class SolverTable(Declaration):
     TABLE: ClassVar[str] = "solver"
 
     scheme: str = key(
-        Text(tuple(SCHEME_PARAMETERS)),
+        Text(tuple(SCHEMES)),
         "time integration: implicit Newmark, implicit generalized-alpha, or WEC-Sim's "
         "explicit RK4 (for comparisons with WEC-Sim; not for campaigns)",
         default="newmark",
@@ -516,7 +516,7 @@ class SolverTable(Declaration):
     )
 
     def validate(self, where: Where) -> None:
-        for name, parameters in SCHEME_PARAMETERS.items():
+        for name, (_, parameters) in SCHEMES.items():
             given = [p for p in parameters if getattr(self, p) is not None]
             if given and name != self.scheme:
                 raise InputError(

@@ -51,8 +51,7 @@ def run_chunks(
     results = Results()
     todo: list[tuple[Chunk, engine.SeedWaves, str]] = []
     for chunk in plan.chunks:
-        waves = plan.seed_waves(chunk)
-        key = plan.chunk_fingerprint(waves, chunk)
+        waves, key = plan.seed_waves(chunk)
         stored = None if any(chunk.record) else store.read(chunk, key, plan.results)
         if stored is None:
             todo.append((chunk, waves, key))

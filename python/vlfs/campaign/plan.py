@@ -193,12 +193,18 @@ class CampaignPlan:
             chunks=chunks,
             threads=threads,
             fingerprint=fingerprint(
-                model.arrays, model.fit, model.engine.scheme, schedule, previous=__version__
+                model.arrays,
+                model.fit,
+                repr(model.engine.scheme),
+                schedule_fields(schedule),
+                previous=__version__,
             ),
         )
 
-    def seed_waves(self, chunk: Chunk) -> engine.SeedWaves:
-        """The harmonic excitation of a chunk's seeds (warnings about them gathered in one)."""
+    def seed_waves(self, chunk: Chunk) -> tuple[engine.SeedWaves, str]:
+        """The harmonic excitation of a chunk's seeds (warnings about them gathered in
+        one), and the fingerprint of the chunk's work: the campaign's, its seeds and
+        their waves."""
         scenario = self.scenario
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -212,13 +218,10 @@ class CampaignPlan:
                 f"e.g.: {caught[0].message}",
                 stacklevel=3,
             )
-        return engine.SeedWaves(
-            np.ascontiguousarray(np.stack([p[0] for p in parts])), np.stack([p[1] for p in parts])
-        )
-
-    def chunk_fingerprint(self, waves: engine.SeedWaves, chunk: Chunk) -> str:
-        """The fingerprint of a chunk's work: the campaign's, its seeds and their waves."""
-        return fingerprint(chunk.seeds, waves, previous=self.fingerprint)
+        omega = np.ascontiguousarray(np.stack([p[0] for p in parts]))
+        amplitude = np.ascontiguousarray(np.stack([p[1] for p in parts]))
+        key = fingerprint(chunk.seeds, omega, amplitude, previous=self.fingerprint)
+        return engine.SeedWaves(omega, amplitude), key
 
     def with_impacts(self, history: np.ndarray) -> np.ndarray:
         """A seed's recorded waves-only outputs (n_steps, n_outputs) plus the impacts'."""
@@ -226,6 +229,12 @@ class CampaignPlan:
         if self.schedule.offset is not None:
             shifted[self.schedule.offset_start :] += self.schedule.offset
         return shifted
+
+
+def schedule_fields(schedule: engine.Schedule) -> dict[str, Any]:
+    """A schedule's fields, for its fingerprint."""
+    names = ("n_steps", "ramp", "discard", "offset_start", "offset", "peaks")
+    return {name: getattr(schedule, name) for name in names}
 
 
 def impact_response(model: ScenarioModel, n_steps: int) -> tuple[int, np.ndarray | None]:
