@@ -237,3 +237,46 @@ def test_an_exception_in_the_progress_callback_stops_the_campaign():
     with pytest.raises(KeyboardInterrupt):
         model.run_seeds(seeds_of(2, n_seeds=17), engine.Schedule(200_000), progress=progress)
     assert calls[0] >= 8 and len(calls) == 1
+
+
+def unaligned(array: np.ndarray) -> np.ndarray:
+    """A copy of ``array`` one byte off its alignment (as arrays can arrive from the network)."""
+    raw = np.zeros(array.nbytes + 1, dtype=np.uint8)
+    copy = np.frombuffer(raw.data, dtype=array.dtype, count=array.size, offset=1)
+    copy = copy.reshape(array.shape)
+    copy[...] = array
+    assert not copy.flags.aligned
+    return copy
+
+
+def test_a_models_and_a_campaigns_arrays_are_taken_in_any_layout(system30):
+    # Fortran order, strided views and unaligned copies: the same values, the same runs.
+    s = system30
+    rng = np.random.default_rng(5)
+    omega = 0.3 + rng.random((3, 4))
+    amplitude = rng.standard_normal((3, 4, 30)) + 1j * rng.standard_normal((3, 4, 30))
+    offset = rng.standard_normal((30, 2))
+    outputs = np.eye(30)[:2]
+    c_order = engine.Model(s.mass, s.stiffness, s.dt, kernel=s.kernel, output_displacement=outputs)
+    other = engine.Model(
+        unaligned(s.mass),
+        np.asfortranarray(s.stiffness),
+        s.dt,
+        kernel=unaligned(s.kernel),
+        output_displacement=np.eye(30)[:, :2].T,
+    )
+    schedule = engine.Schedule(300, offset_start=100, offset=offset)
+    waves = engine.SeedWaves(omega, amplitude)
+    runs = [
+        c_order.run_seeds(waves, schedule),
+        other.run_seeds(
+            engine.SeedWaves(np.asfortranarray(omega), np.asfortranarray(amplitude)),
+            engine.Schedule(300, offset_start=100, offset=np.asfortranarray(offset)),
+        ),
+        c_order.run_seeds(
+            engine.SeedWaves(unaligned(omega), amplitude[:, ::-1][:, ::-1]), schedule
+        ),
+    ]
+    for run in runs[1:]:
+        for name in ("max", "min", "mean", "std"):
+            assert run[name].tobytes() == runs[0][name].tobytes(), name

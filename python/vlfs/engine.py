@@ -183,7 +183,7 @@ class Model:
         state_space: Any = None,
         output_displacement: FloatArray | None = None,
         output_velocity: FloatArray | None = None,
-        scheme: Scheme | None = None,
+        scheme: Scheme = Newmark(),  # noqa: B008 (a frozen value)
         memory_block: int | None = None,
     ) -> None:
         if memory_block is not None and (
@@ -214,7 +214,7 @@ class Model:
             as_float_array("mass", mass),
             as_float_array("stiffness", stiffness),
             float(dt),
-            Newmark() if scheme is None else scheme,
+            scheme,
             as_float_array("damping", damping),
             memory,
             outputs,

@@ -103,12 +103,30 @@ struct Family {
     dofs: Vec<usize>,
     near: BlockedSum,
     far: Vec<PartitionedFft>,
-    /// Weighted lags `W_0 .. W_L` and each member's `v_0`, kept for the
-    /// start-up correction when some `v_0` is nonzero.
-    startup: Option<(Vec<f64>, Vec<f64>)>,
+    /// Kept for the start-up correction when some `v_0` is nonzero.
+    startup: Option<Startup>,
     /// Member-major inputs and outputs, `[c m + i]`.
     inputs: Vec<f64>,
     outputs: Vec<f64>,
+}
+
+/// What a [`Family`] needs to correct its histories while `v_0` is in its memory.
+#[derive(Debug, Clone)]
+struct Startup {
+    /// Weighted lags `W_0 .. W_L`.
+    weighted: Vec<f64>,
+    /// Each member's `v_0`, member after member.
+    v0: Vec<f64>,
+}
+
+/// The groups of DOFs with one kernel, before their [`Family`] is made.
+struct Members {
+    /// Their weighted lags `W_0 .. W_L`, `(L + 1, m, m)`.
+    weighted: Vec<f64>,
+    /// Group size.
+    m: usize,
+    /// The DOFs of each group.
+    groups: Vec<Vec<usize>>,
 }
 
 impl Family {
@@ -134,10 +152,10 @@ impl Family {
         let near_lags = far.first().map_or(lags, |level| level.first_lag() - 1);
         let near_kernel = &weighted[m * m..(near_lags + 1) * m * m];
         let near = BlockedSum::new(near_kernel, near_lags, m, cols, near_block, &v0_members);
-        let startup = v0_members
-            .iter()
-            .any(|&v| v != 0.0)
-            .then_some((weighted, v0_members));
+        let startup = v0_members.iter().any(|&v| v != 0.0).then_some(Startup {
+            weighted,
+            v0: v0_members,
+        });
         Self {
             m,
             dofs: members.concat(),
@@ -166,7 +184,7 @@ impl Family {
         for level in &mut self.far {
             level.add_history(&mut self.outputs);
         }
-        if let Some((weighted, v0)) = &self.startup {
+        if let Some(Startup { weighted, v0 }) = &self.startup {
             let lags = weighted.len() / (m * m) - 1;
             if pushed < lags {
                 // Start-up: the oldest sample v_0 is at lag `pushed` < L and takes
@@ -303,8 +321,7 @@ impl MemoryConvolution {
     ) -> Self {
         assert!(n_lags >= 2 && kernel.len() == n_lags * n * n && v0.len() == seeds * n);
         let lags = n_lags - 1;
-        // (weighted kernel, m, members) of each family.
-        let mut families: Vec<(Vec<f64>, usize, Vec<Vec<usize>>)> = Vec::new();
+        let mut families: Vec<Members> = Vec::new();
         for dofs in coupled_groups(kernel, n_lags, n) {
             let m = dofs.len();
             let mut weighted = vec![0.0; n_lags * m * m];
@@ -318,10 +335,14 @@ impl MemoryConvolution {
             }
             match families
                 .iter_mut()
-                .find(|(w, size, _)| *size == m && *w == weighted)
+                .find(|f| f.m == m && f.weighted == weighted)
             {
-                Some((_, _, members)) => members.push(dofs),
-                None => families.push((weighted, m, vec![dofs])),
+                Some(family) => family.groups.push(dofs),
+                None => families.push(Members {
+                    weighted,
+                    m,
+                    groups: vec![dofs],
+                }),
             }
         }
         let copies = |members: Vec<Vec<usize>>| -> Vec<Vec<usize>> {
@@ -336,9 +357,7 @@ impl MemoryConvolution {
         Self {
             families: families
                 .into_iter()
-                .map(|(weighted, m, members)| {
-                    Family::new(weighted, m, copies(members), v0, evaluation)
-                })
+                .map(|f| Family::new(f.weighted, f.m, copies(f.groups), v0, evaluation))
                 .collect(),
             pushed: 1,
         }

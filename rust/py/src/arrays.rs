@@ -54,22 +54,48 @@ pub fn optional<'py>(
         .transpose()
 }
 
-/// The core's view of an array [`array`] checked.
+/// The core's view of an array [`array`] or [`contiguous`] checked.
 pub fn view<'a>(array: &'a PyReadonlyArrayDyn<'_, f64>) -> ArrayView<'a> {
-    // `array` checked that `as_slice` succeeds.
+    // `array` and `contiguous` checked that `as_slice` succeeds.
     ArrayView::new(array.as_slice().unwrap_or(&[]), array.shape())
 }
 
-/// A numpy array of element type `T` in any layout, copied in C order, with its shape.
+/// A numpy array of element type `T` in any layout (a model's, kept as a copy;
+/// arrays that arrive unaligned from the network), as a C-contiguous, aligned
+/// one: itself, or its copy by numpy.
+pub fn contiguous<'py, T: Element>(
+    name: &str,
+    kind: &str,
+    value: &Bound<'py, PyAny>,
+) -> Result<PyReadonlyArrayDyn<'py, T>> {
+    let readonly = typed::<T>(name, kind, value)?;
+    // `as_slice` also takes a Fortran-ordered array, as it lies in memory.
+    if readonly.is_c_contiguous() && readonly.as_slice().is_ok() {
+        return Ok(readonly);
+    }
+    typed::<T>(name, kind, &value.call_method1("copy", ("C",))?)
+}
+
+/// [`contiguous`] of an argument that may be `None`.
+pub fn optional_contiguous<'py>(
+    name: &str,
+    value: Option<&Bound<'py, PyAny>>,
+) -> Result<Option<PyReadonlyArrayDyn<'py, f64>>> {
+    value
+        .filter(|v| !v.is_none())
+        .map(|v| contiguous(name, "float64", v))
+        .transpose()
+}
+
+/// [`contiguous`], copied into a vector, with its shape.
 pub fn copied<T: Element + Copy>(
     name: &str,
     kind: &str,
     value: &Bound<'_, PyAny>,
 ) -> Result<(Vec<T>, Vec<usize>)> {
-    let readonly = typed::<T>(name, kind, value)?;
-    let data = match readonly.as_slice() {
-        Ok(slice) => slice.to_vec(),
-        Err(_) => readonly.as_array().iter().copied().collect(),
-    };
-    Ok((data, readonly.shape().to_vec()))
+    let readonly = contiguous::<T>(name, kind, value)?;
+    let data = readonly
+        .as_slice()
+        .map_err(|e| input_error(format!("`{name}`: {e}")))?;
+    Ok((data.to_vec(), readonly.shape().to_vec()))
 }

@@ -13,7 +13,7 @@ use vlfs_core::{
     Simulation, error::guarded,
 };
 
-use crate::arrays::{array, copied, optional, view};
+use crate::arrays::{array, contiguous, copied, optional, optional_contiguous, view};
 use crate::campaign::{self, Schedule, SeedWaves};
 use crate::errors::{Error, Result, input_error, raised};
 use crate::scheme::{scheme_of, scheme_value};
@@ -152,16 +152,18 @@ impl Model {
     ) -> Result<Self> {
         let py = mass.py();
         let scheme = scheme_of(scheme)?;
-        let (mass, stiffness) = (array("mass", mass)?, array("stiffness", stiffness)?);
-        let damping = optional("damping", damping)?;
+        let mass = contiguous("mass", "float64", mass)?;
+        let stiffness = contiguous("stiffness", "float64", stiffness)?;
+        let damping = optional_contiguous("damping", damping)?;
         let kernel = match &memory {
             None => None,
-            Some(Memory::Convolution(c)) => Some(array("kernel", c.get().kernel.bind(py))?),
-            Some(Memory::StateSpace(s)) => Some(array("kernel", s.get().kernel.bind(py))?),
+            Some(Memory::Convolution(c)) => Some(c.get().kernel.bind(py)),
+            Some(Memory::StateSpace(s)) => Some(s.get().kernel.bind(py)),
         };
+        let kernel = optional_contiguous("kernel", kernel)?;
         let Outputs(displacement, velocity) = outputs.unwrap_or(Outputs(None, None));
-        let displacement = optional("output_displacement", displacement.as_ref())?;
-        let velocity = optional("output_velocity", velocity.as_ref())?;
+        let displacement = optional_contiguous("output_displacement", displacement.as_ref())?;
+        let velocity = optional_contiguous("output_velocity", velocity.as_ref())?;
         let radiation = match (&memory, &kernel) {
             (Some(Memory::Convolution(c)), Some(k)) => RadiationInputs::Convolution {
                 kernel: view(k),
