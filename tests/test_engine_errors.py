@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import re
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
 import vlfs
 from vlfs.errors import DivergenceError, InputError, SingularMatrixError
+from vlfs.scenario import Scenario
+from vlfs.simulate import simulate
 
 GOOD = dict(mass=np.eye(2), stiffness=np.eye(2), force=np.zeros((10, 2)), dt=0.1)
 
@@ -97,3 +101,15 @@ def test_lists_are_accepted_as_float_arrays():
 def test_conditionally_stable_newmark_is_warned_about():
     with pytest.warns(UserWarning, match="only conditionally stable"):
         call(beta=1 / 6)
+
+
+def test_conditionally_stable_newmark_in_a_scenario_is_warned_about():
+    chain = Path(__file__).parent / "scenarios" / "sphere_chain.toml"
+    scenario = Scenario.from_toml(chain).with_keys(
+        time={"duration": 2.0, "ramp": 1.0}, solver={"scheme": "newmark", "beta": 1 / 6}
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        simulate(scenario)
+    messages = [str(w.message) for w in caught]
+    assert any("only conditionally stable" in m for m in messages), messages

@@ -18,6 +18,7 @@ a scenario's ``[solver]`` table.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -131,6 +132,19 @@ def _result(record: Mapping[str, Any], dt: float) -> CumminsResult:
     )
 
 
+def _warn_if_conditionally_stable(scheme: Newmark) -> None:
+    """Warns that Newmark's ``scheme`` is only conditionally stable, if it is."""
+    beta, gamma = scheme.beta, scheme.gamma
+    limit = (gamma + 0.5) ** 2 / 4
+    if beta < limit:
+        warnings.warn(
+            f"Newmark with beta = {beta} and gamma = {gamma} is only conditionally stable "
+            f"(unconditional needs beta >= (gamma + 1/2)^2 / 4 = {limit:g}): "
+            "stiff connectors will make it diverge unless dt resolves them",
+            stacklevel=3,
+        )
+
+
 class Model:
     """A linear floating system, its radiation memory, scheme and outputs, checked once.
 
@@ -168,6 +182,12 @@ class Model:
         A bad shape, dtype, layout or non-finite value (the message names the
         argument), ``dt <= 0``, a mass that is not symmetric positive definite, a
         ``memory_block`` that is not ``None`` or an int >= 1.
+
+    Warns
+    -----
+    UserWarning
+        Newmark parameters that are only conditionally stable
+        (``beta < (gamma + 1/2)^2 / 4``).
     """
 
     __slots__ = ("_model",)
@@ -195,6 +215,8 @@ class Model:
                 "`memory_block` must be None (chosen from the memory) or an int >= 1 "
                 f"(the direct sum blocked over that many steps), got {memory_block!r}"
             )
+        if isinstance(scheme, Newmark):
+            _warn_if_conditionally_stable(scheme)
         if state_space is not None and kernel is None:
             raise InputError("`state_space` needs `kernel`, whose K_0 is the memory's current step")
         kernel = as_float_array("kernel", kernel)

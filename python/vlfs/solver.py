@@ -11,10 +11,9 @@ the trapezoid rule on the step grid, its current-step term implicit.
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
-from .engine import CumminsResult, FloatArray, Model, Newmark, Scheme, scheme_from_name
+from .engine import CumminsResult, FloatArray, Model, Scheme, scheme_from_name
 from .errors import InputError
 
 __all__ = ["CumminsResult", "FloatArray", "solve_cummins"]
@@ -108,7 +107,7 @@ def solve_cummins(
     Warns
     -----
     UserWarning
-        Newmark parameters that are only conditionally stable.
+        Newmark parameters that are only conditionally stable (see :class:`~vlfs.engine.Model`).
     """
     if isinstance(scheme, str):
         scheme = scheme_from_name(scheme, beta=beta, gamma=gamma, rho_inf=rho_inf)
@@ -118,15 +117,6 @@ def solve_cummins(
                 raise InputError(
                     f"`{name}` goes with a scheme given by name; {scheme!r} carries its own"
                 )
-    if isinstance(scheme, Newmark):
-        beta, gamma = scheme.beta, scheme.gamma
-        if beta < (gamma + 0.5) ** 2 / 4:
-            warnings.warn(
-                f"Newmark with beta = {beta} and gamma = {gamma} is only conditionally stable "
-                f"(unconditional needs beta >= (gamma + 1/2)^2 / 4 = {(gamma + 0.5) ** 2 / 4:g}): "
-                "stiff connectors will make it diverge unless dt resolves them",
-                stacklevel=2,
-            )
     model = Model(
         mass,
         stiffness,
