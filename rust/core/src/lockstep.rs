@@ -55,7 +55,9 @@ impl SeedRadiation {
                 memory.history(history);
                 let n = out.len();
                 for (i, out) in out.iter_mut().enumerate() {
-                    *out = Lanes(std::array::from_fn(|s| history[s * n + i]));
+                    for (s, lane) in out.0.iter_mut().enumerate() {
+                        *lane = history[s * n + i];
+                    }
                 }
             }
             SeedRadiation::StateSpace(memory) => memory.history(out),
@@ -203,7 +205,11 @@ impl<'s> Group<'s> {
         }
         let [a, b, c, d] = sums;
         let sum = (a + b) + (c + d);
-        std::array::from_fn(|s| sum.0[s] == 0.0)
+        let mut finite = [false; GROUP];
+        for (finite, sum) in finite.iter_mut().zip(sum.0) {
+            *finite = sum == 0.0;
+        }
+        finite
     }
 
     /// Advances every seed one step to `t + dt` under the external force

@@ -58,10 +58,22 @@ lane_wise!(Mul, mul, *=);
 lane_wise!(Div, div, /=);
 
 impl<const W: usize> Lanes<W> {
+    /// `op` lane by lane, in a loop the compiler inlines and vectorises
+    /// (`std::array::from_fn` calls its closure through a `dyn` pointer, lane
+    /// by lane, outside a [`widest`] closure's target features).
+    #[inline(always)]
+    fn zip_with(self, other: Self, op: impl Fn(f64, f64) -> f64) -> Self {
+        let mut out = self.0;
+        for (o, b) in out.iter_mut().zip(other.0) {
+            *o = op(*o, b);
+        }
+        Self(out)
+    }
+
     /// Lane-wise [`f64::max`] (a NaN lane takes the other operand).
     #[inline(always)]
     pub(crate) fn max(self, other: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l].max(other.0[l])))
+        self.zip_with(other, f64::max)
     }
 
     /// Lane-wise `self * a + b` rounded once ([`f64::mul_add`]): one FMA
@@ -69,13 +81,17 @@ impl<const W: usize> Lanes<W> {
     /// elsewhere (slow without FMA hardware), the same bits on every path.
     #[inline(always)]
     pub(crate) fn mul_add(self, a: Self, b: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l].mul_add(a.0[l], b.0[l])))
+        let mut out = self.0;
+        for ((o, a), b) in out.iter_mut().zip(a.0).zip(b.0) {
+            *o = o.mul_add(a, b);
+        }
+        Self(out)
     }
 
     /// Lane-wise [`f64::min`] (a NaN lane takes the other operand).
     #[inline(always)]
     pub(crate) fn min(self, other: Self) -> Self {
-        Self(std::array::from_fn(|l| self.0[l].min(other.0[l])))
+        self.zip_with(other, f64::min)
     }
 }
 

@@ -186,7 +186,10 @@ impl Groups {
             .chunks_exact(LANES)
             .zip(self.history.chunks_exact_mut(LANES));
         for (&rows, (input, history)) in self.rows.iter().zip(lanes) {
-            let u = Lanes(std::array::from_fn(|l| v[input[l]]));
+            let mut u = Lanes::ZERO;
+            for (u, &j) in u.0.iter_mut().zip(input) {
+                *u = v[j];
+            }
             let mut sum = Lanes::ZERO;
             let states = &mut self.state[at..at + rows];
             for (&[a11, a21, c1, c2], z) in self.coefficients[at..at + rows].iter().zip(states) {
