@@ -235,3 +235,44 @@ def test_the_shipped_scenarios_are_listed_written_out_and_run_by_name(tmp_path, 
     shipped = Scenario.from_toml("builtin:paper")
     assert shipped.to_mapping() == Scenario.from_toml(PAPER).to_mapping()
     assert builtin_scenarios.path_of("builtin:paper").is_file()
+
+
+def run_with_stderr_on(terminal: bool, args: list[str], cwd: Path) -> str:
+    """``vlfs ARGS`` in a child whose stderr is a pseudo-terminal (120 columns) or a
+    pipe; its stderr."""
+    import fcntl  # POSIX only
+    import pty
+    import struct
+    import termios
+
+    command = [sys.executable, "-W", "ignore::UserWarning", "-m", "vlfs", *args]
+    if not terminal:
+        done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        return done.stderr
+    primary, secondary = pty.openpty()
+    fcntl.ioctl(secondary, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
+    child = subprocess.Popen(command, cwd=cwd, stdout=subprocess.DEVNULL, stderr=secondary)
+    os.close(secondary)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(primary, 65536)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    os.close(primary)
+    assert child.wait(timeout=300) == 0
+    return b"".join(chunks).decode(errors="replace")
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="a pseudo-terminal is POSIX")
+def test_run_shows_a_progress_bar_on_a_terminal_only(chain, tmp_path):
+    shown = run_with_stderr_on(True, ["run", str(chain), "-o", "a.nc"], tmp_path)
+    assert "heading 0 deg" in shown and "step" in shown and "Traceback" not in shown
+    # The bar counts every time step of both cases: 2 x 150 s / 0.05 s.
+    assert "/6.00k" in shown, shown
+    quiet = run_with_stderr_on(False, ["run", str(chain), "-o", "b.nc"], tmp_path)
+    assert "step" not in quiet and "heading 0 deg" not in quiet

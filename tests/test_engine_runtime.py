@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 import vlfs
+from vlfs import engine
 
 LONG_RUN = """
 import signal
@@ -82,3 +83,20 @@ def test_gil_is_released_while_stepping():
     worker.join()
     assert duration > 0.2, "the run is too short to tell"
     assert ticks > 0.25 * duration / 0.001
+
+
+def test_progress_hears_of_every_step_and_can_stop_the_run():
+    n, lags, steps = 30, 1201, 20_000
+    model = engine.Model(np.eye(n), np.eye(n), 0.05, kernel=np.full((lags, n, n), 1e-3))
+    heard = []
+    model.simulate(np.zeros((steps, n)), store_states=False, progress=heard.append)
+    assert sum(heard) == steps - 1 and len(heard) > 1 and min(heard) > 0
+
+    class Stop(Exception):
+        pass
+
+    def stop(_):
+        raise Stop
+
+    with pytest.raises(Stop):
+        model.simulate(np.zeros((steps, n)), progress=stop)

@@ -115,6 +115,7 @@ class Model:
         v0: _Array | None = None,
         store_states: bool = True,
         force_midpoint: _Array | None = None,
+        progress: Callable[[int], object] | None = None,
     ) -> _Record: ...
     def run_seeds(
         self,

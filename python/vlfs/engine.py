@@ -276,6 +276,7 @@ class Model:
         v0: FloatArray | None = None,
         store_states: bool = True,
         force_midpoint: FloatArray | None = None,
+        progress: Callable[[int], object] | None = None,
     ) -> CumminsResult:
         """Integrates the model in time under ``force`` (GIL released, Ctrl-C checked).
 
@@ -291,6 +292,10 @@ class Model:
         force_midpoint : (n_steps - 1, n) array, optional
             The force at the step midpoints ``t_k + dt/2`` (N, N m), which
             :class:`Rk4` needs and the implicit schemes do not take.
+        progress : callable, optional
+            Called with the number of steps just taken, about every 0.1 s of work
+            (e.g. a ``tqdm`` bar's ``update``); an exception it raises stops the run
+            and is raised.
 
         Returns
         -------
@@ -315,6 +320,7 @@ class Model:
                 as_float_array("v0", v0),
                 bool(store_states),
                 as_float_array("force_midpoint", force_midpoint),
+                progress,
             )
         except DivergenceError as err:
             if isinstance(err.partial, dict):

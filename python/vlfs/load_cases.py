@@ -13,21 +13,43 @@ from .simulate import simulate
 CASES = ("waves", "waves+impact")
 
 
-def run_load_cases(scenario: Scenario) -> xr.Dataset:
+def run_load_cases(scenario: Scenario, *, progress: bool | None = None) -> xr.Dataset:
     """Simulates each heading of ``scenario`` with waves only and, if it has
     impacts, with waves and impacts. Dimensions ``heading`` (deg) and ``case``
-    are added to :func:`vlfs.simulate`'s variables."""
+    are added to :func:`vlfs.simulate`'s variables.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario, with one or more headings.
+    progress : bool, optional
+        A progress bar of the time steps with ETA; default: on when stderr is a
+        terminal.
+    """
+    from tqdm.auto import tqdm
+
     cases = CASES if scenario.impacts else CASES[:1]
+    steps = round(scenario.time.duration / scenario.time.dt)
+    disabled = None if progress is None else not progress
     per_heading = []
-    for heading in scenario.headings:
-        one = scenario.with_heading(heading)
-        runs = [simulate(one.without_impacts())]
-        if scenario.impacts:
-            runs.append(simulate(one))
-        impact_force = runs[-1]["impact_force"]
-        merged = xr.concat([r.drop_vars(["impact_force", "impact"]) for r in runs], dim="case")
-        merged["impact_force"] = impact_force
-        per_heading.append(merged.assign_coords(case=list(cases)))
+    with tqdm(
+        total=steps * len(cases) * len(scenario.headings),
+        unit="step",
+        unit_scale=True,
+        disable=disabled,
+        desc="time steps",
+        leave=False,
+    ) as bar:
+        for heading in scenario.headings:
+            one = scenario.with_heading(heading)
+            bar.set_description(f"heading {heading:g} deg")
+            runs = [simulate(one.without_impacts(), progress=bar.update)]
+            if scenario.impacts:
+                runs.append(simulate(one, progress=bar.update))
+            impact_force = runs[-1]["impact_force"]
+            merged = xr.concat([r.drop_vars(["impact_force", "impact"]) for r in runs], dim="case")
+            merged["impact_force"] = impact_force
+            per_heading.append(merged.assign_coords(case=list(cases)))
     data = xr.concat(per_heading, dim="heading", combine_attrs="drop_conflicts")
     data = data.assign_coords(heading=("heading", scenario.headings, {"units": "deg"}))
     data.attrs.pop("heading_deg", None)

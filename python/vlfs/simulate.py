@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import xarray as xr
 
@@ -26,7 +28,12 @@ def labels(structure: Structure) -> dict[str, list[str]]:
     }
 
 
-def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.Dataset:
+def simulate(
+    scenario: Scenario,
+    *,
+    waves: WaveComponents | None = None,
+    progress: Callable[[int], object] | None = None,
+) -> xr.Dataset:
     """Runs a single-heading scenario in the time domain.
 
     Parameters
@@ -35,6 +42,9 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         A scenario with a single ``[sea] heading`` (:meth:`Scenario.with_heading`).
     waves : WaveComponents, optional
         Replaces the scenario's sea (e.g. a campaign seed's realisation).
+    progress : callable, optional
+        Called with the number of time steps just taken, as the engine steps (about
+        every 0.1 s of work), e.g. a ``tqdm`` bar's ``update``.
 
     Returns
     -------
@@ -73,7 +83,7 @@ def simulate(scenario: Scenario, *, waves: WaveComponents | None = None) -> xr.D
         return model.wave_force(t, waves) + model.impact_force(t)
 
     midpoint = external_force(t[:-1] + dt / 2) if scenario.solver.scheme == "rk4" else None
-    result = model.engine.simulate(external_force(t), force_midpoint=midpoint)
+    result = model.engine.simulate(external_force(t), force_midpoint=midpoint, progress=progress)
     motion = np.zeros((t.size, structure.n_dof))
     motion[:, structure.free] = result.displacement
     n_conn = len(structure.connectors)

@@ -216,9 +216,11 @@ impl Model {
 
     /// One run under ``force`` (n_steps, n) from ``x0``, ``v0`` (see
     /// ``vlfs.engine.Model.simulate``), stepped with the GIL released in chunks
-    /// of about 0.1 s, Ctrl-C checked between them. Returns the record as a
-    /// dict; a divergence raises ``DivergenceError`` with the record so far.
-    #[pyo3(signature = (force, x0=None, v0=None, store_states=true, force_midpoint=None))]
+    /// of about 0.1 s, Ctrl-C checked between them and ``progress`` (if given)
+    /// called with the number of steps each took. Returns the record as a
+    /// dict; a divergence raises ``DivergenceError`` with the record so far;
+    /// an exception of ``progress`` stops the run and is raised.
+    #[pyo3(signature = (force, x0=None, v0=None, store_states=true, force_midpoint=None, progress=None))]
     fn simulate<'py>(
         &self,
         force: &Bound<'py, PyAny>,
@@ -226,6 +228,7 @@ impl Model {
         v0: Option<&Bound<'py, PyAny>>,
         store_states: bool,
         force_midpoint: Option<&Bound<'py, PyAny>>,
+        progress: Option<&Bound<'py, PyAny>>,
     ) -> Result<Bound<'py, PyDict>> {
         let py = force.py();
         let force = array("force", force)?;
@@ -246,10 +249,10 @@ impl Model {
         let lags = model.radiation().kernel().map_or(0, |k| k.lags());
         let work_per_step = (n * n * (lags + 4)) as f64 + 2000.0; // plus a step's fixed cost
         let chunk = (2e8 / work_per_step).max(1.0) as usize;
+        let mut remaining = inputs.force.shape[0].saturating_sub(1);
         loop {
-            match py.detach(|| guarded(|| simulation.advance(chunk))) {
-                Ok(Ok(true)) => break,
-                Ok(Ok(false)) => {}
+            let finished = match py.detach(|| guarded(|| simulation.advance(chunk))) {
+                Ok(Ok(finished)) => finished,
                 Ok(Err(error)) => {
                     let message = error.to_string();
                     let partial = record_dict(py, simulation.into_record(), n)?;
@@ -261,8 +264,18 @@ impl Model {
                 }
                 // A panic: the simulation may be half updated, its record is not reported.
                 Err(error) => return Err(error.into()),
+            };
+            if !finished {
+                py.check_signals()?;
             }
-            py.check_signals()?;
+            if let Some(callback) = progress {
+                let taken = chunk.min(remaining);
+                remaining -= taken;
+                callback.call1((taken,))?;
+            }
+            if finished {
+                break;
+            }
         }
         Ok(record_dict(py, simulation.into_record(), n)?)
     }
