@@ -196,3 +196,34 @@ def test_a_statically_unstable_module_is_an_error_naming_it():
     scenario = Scenario.from_text(text, folder=PAPER.parent, source="paper.toml")
     with pytest.raises(InputError, match=r"statically unstable in roll, most of all module 'M\d'"):
         scenario.structure()
+
+
+def test_weight_terms_of_unrecorded_mass_properties_are_refused_unless_stated(tmp_path):
+    # The sphere database without its mass matrix: its stiffness still holds the
+    # weight terms, of a mass and centre of gravity it no longer records.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        hydro = Scenario.from_toml(CHAIN).structure().hydro
+    bare = type(hydro)(hydro.dataset.drop_vars("mass_matrix"))
+    assert bare.gravity_in_stiffness
+    bare.to_netcdf(tmp_path / "bare.nc")
+    text = (
+        CHAIN.read_text()
+        .replace('file = "../data/capytaine-sphere/sphere_hydrodynamics.nc"', 'file = "bare.nc"')
+        .replace("reference_points = [[0.0, 0.0, -2.0]]", "")  # bare.nc records them
+    )
+    scenario = Scenario.from_text(text, folder=tmp_path, source="chain.toml")
+    with pytest.raises(InputError) as refused:
+        scenario.structure()
+    message = str(refused.value)
+    assert re.search(r"chain\.toml:\d+: \[hydro\] file", message), message
+    assert "does not record" in message and "module 'A'" in message
+    assert "weight_matches_modules = true" in message
+    stated = scenario.with_keys(hydro={"weight_matches_modules": True}).structure()
+    np.testing.assert_array_equal(stated.restoring(), bare_restoring(stated))
+
+
+def bare_restoring(structure):
+    """The database's stiffness as it is, plus the links: what a stated match gives."""
+    c = structure._hydro_blocks(structure.hydro["hydrostatic_stiffness"])
+    return c + structure._link_matrix("stiffness")

@@ -108,6 +108,13 @@ class HydroTable(Declaration):
         default=None,
         default_text="the database's own (Capytaine: true, WAMIT: false)",
     )
+    weight_matches_modules: bool = key(
+        Boolean(),
+        "for a database whose stiffness holds the weight terms but that records no mass "
+        "matrix: states that those terms are of the modules' own mass and centre of "
+        "gravity (vlfs cannot check it); without it such a database is refused",
+        default=False,
+    )
     rho: float | None = key(
         Number(positive=True),
         "water density, to scale WAMIT's non-dimensional files",
@@ -1000,6 +1007,7 @@ class Scenario:
             remove_spikes=self.hydro.remove_spikes,
             fold_memory_tail=self.solver.fold_memory_tail,
         )
+        self._check_weight_terms(structure)
         unstable = structure.static_instability()
         if unstable is not None:
             k, dof, restoring = unstable
@@ -1012,6 +1020,28 @@ class Scenario:
                 "overturns it: lower the centre of gravity or check the database's hydrostatics",
             )
         return structure
+
+    def _check_weight_terms(self, structure: Structure) -> None:
+        """Refuses a database whose stiffness holds the weight terms of mass properties
+        it does not record, unless ``[hydro] weight_matches_modules`` says they are the
+        modules' own: vlfs could not replace them by the modules'."""
+        if not structure.gravity_in_stiffness or self.hydro.weight_matches_modules:
+            return
+        for module, declared in zip(structure.modules, self.modules, strict=True):
+            if structure.database_mass(module.body) is not None:
+                continue
+            raise self.where("hydro").error(
+                "file",
+                f"{self.hydro.file!r}: its hydrostatic stiffness holds the weight terms "
+                f"(gravity_in_stiffness) of a mass and centre of gravity it does not record "
+                f"(no mass matrix for body {module.body}), so module {declared.name!r}'s own "
+                f"(mass {declared.mass:g} kg, centre of gravity "
+                f"{list(declared.center_of_gravity)} m) cannot take their place: use a "
+                "database that records its mass matrix (Capytaine: the body's inertia "
+                "matrix; WAMIT: the .mmx file), or a buoyancy-only stiffness with "
+                "`gravity_in_stiffness = false`, or, if the database was built for exactly "
+                "these mass properties, say so with `weight_matches_modules = true`",
+            )
 
     def waves(self, seed: int | np.random.SeedSequence | None = None) -> WaveComponents:
         """The sea's components for the scenario's single heading; ``seed``
