@@ -11,7 +11,10 @@
    connector loads must agree across interpreters to 1e-12 of their scale, and
    bitwise where numpy's version is the same.
 3. ``maturin sdist``, installed from source (with Rust) into one more fresh
-   environment, and smoke-tested the same way.
+   environment, and smoke-tested the same way. It is compiled without LTO and
+   in 16 codegen units, to keep CI short: that changes what is inlined, not the
+   arithmetic (Rust forms no fused multiply-add by itself), so its loads must
+   be bitwise the wheel's under the same numpy too.
 
 CI runs it (``.ci/run``); the release workflow runs tools/smoke.py on each
 runner's wheel.
@@ -146,7 +149,8 @@ def main() -> int:
         run([sys.executable, "-m", "maturin", "sdist", "--out", str(dist)], cwd=ROOT)
         (sdist,) = dist.glob("*.tar.gz")
         python = pythons.get("3.11") or next(iter(pythons.values()))
-        results["sdist"] = smoke(python, sdist, work / "sdist", dict(os.environ))
+        quick = {"CARGO_PROFILE_RELEASE_LTO": "off", "CARGO_PROFILE_RELEASE_CODEGEN_UNITS": "16"}
+        results["sdist"] = smoke(python, sdist, work / "sdist", {**os.environ, **quick})
     compare(results)
     print("wheel and sdist checked")
     return 0

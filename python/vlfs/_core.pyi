@@ -1,10 +1,11 @@
 """Compiled core of vlfs (Rust). Use :mod:`vlfs.engine`, which documents it."""
 
 from collections.abc import Callable
-from typing import Any, NotRequired, TypedDict
+from typing import Any, TypedDict
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import NotRequired
 
 _Array = npt.NDArray[np.float64]
 

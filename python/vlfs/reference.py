@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .engine import scheme_from_name
+from .engine import GeneralizedAlpha, scheme_from_name
 from .solver import CumminsResult, FloatArray
 
 
@@ -32,7 +32,9 @@ def scheme_parameters(
     """``(alpha_m, alpha_f, beta, gamma)`` of Newmark or Chung-Hulbert generalized-alpha."""
     if scheme == "newmark":
         return 0.0, 0.0, beta, gamma
-    rho = scheme_from_name(scheme, rho_inf=rho_inf).rho_inf
+    generalized_alpha = scheme_from_name(scheme, rho_inf=rho_inf)
+    assert isinstance(generalized_alpha, GeneralizedAlpha)
+    rho = generalized_alpha.rho_inf
     alpha_m = (2 * rho - 1) / (rho + 1)
     alpha_f = rho / (rho + 1)
     return alpha_m, alpha_f, 0.25 * (1 - alpha_m + alpha_f) ** 2, 0.5 - alpha_m + alpha_f

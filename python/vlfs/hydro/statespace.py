@@ -43,7 +43,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy
@@ -120,7 +120,11 @@ class StateSpace:
 
     def save(self, path: str | Path) -> None:
         """Writes the fit to ``path`` (NumPy ``.npz``; ``a``, ``b``, ``c`` by their nonzeros)."""
-        arrays: dict[str, np.ndarray] = {}
+        arrays: dict[str, Any] = {
+            "orders": np.array(self.orders, dtype=np.int64),
+            "blocks": np.array(self.blocks, dtype=np.int64).reshape(-1, 2),
+            "errors": np.array([self.error, self.kernel_error, self.correction]),
+        }
         for name in ("a", "b", "c"):
             matrix = getattr(self, name)
             rows, cols = np.nonzero(matrix)
@@ -131,13 +135,7 @@ class StateSpace:
                 f"{name}_values": matrix[rows, cols],
             }
         with open(path, "wb") as file:
-            np.savez(
-                file,
-                **arrays,
-                orders=np.array(self.orders, dtype=np.int64),
-                blocks=np.array(self.blocks, dtype=np.int64).reshape(-1, 2),
-                errors=np.array([self.error, self.kernel_error, self.correction]),
-            )
+            np.savez(file, **arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> StateSpace:
@@ -149,8 +147,11 @@ class StateSpace:
                 matrix[data[f"{name}_rows"], data[f"{name}_cols"]] = data[f"{name}_values"]
                 matrices.append(matrix)
             error, kernel_error, correction = data["errors"]
+            a, b, c = matrices
             fit = cls(
-                *matrices,
+                a,
+                b,
+                c,
                 float(error),
                 tuple(int(q) for q in data["orders"]),
                 tuple((int(i), int(j)) for i, j in data["blocks"]),
