@@ -1,6 +1,6 @@
 """Builds the wheel and the sdist and checks them as users get them.
 
-    python tools/check_wheel.py [--work FOLDER] [--skip-sdist]
+    python tools/check_wheel.py [--work FOLDER] [--skip-sdist] [--quick]
 
 1. ``maturin build --release --zig --compatibility manylinux_2_28 --auditwheel check``:
    fails when the wheel is not manylinux_2_28 compliant; its tags must be
@@ -11,12 +11,13 @@
    connector loads must agree across interpreters to 1e-12 of their scale, and
    bitwise where numpy's version is the same.
 3. ``maturin sdist``, installed from source (with Rust) into one more fresh
-   environment, and smoke-tested the same way. It is compiled without LTO and
-   in 16 codegen units, to keep CI short: that changes what is inlined, not the
-   arithmetic (Rust forms no fused multiply-add by itself), so its loads must
-   be bitwise the wheel's under the same numpy too.
+   environment, and smoke-tested the same way.
 
-CI runs it (``.ci/run``); the release workflow runs tools/smoke.py on each
+``--quick`` compiles both without LTO and in 16 codegen units (minutes less):
+that changes what is inlined, not the arithmetic (Rust forms no fused
+multiply-add by itself), nor the tags or the compliance, so the loads must
+still agree bitwise with the same numpy. CI runs it so (``.ci/run``); the
+release workflow builds the release profile and runs tools/smoke.py on each
 runner's wheel.
 """
 
@@ -28,6 +29,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +38,7 @@ RELATIVE = 1e-12
 
 
 def run(command: list[str], **options: object) -> subprocess.CompletedProcess[str]:
-    print("+", " ".join(map(str, command)), flush=True)
+    print(f"+ [{time.strftime('%H:%M:%S')}]", " ".join(map(str, command)), flush=True)
     return subprocess.run(command, check=True, text=True, **options)  # type: ignore[call-overload]
 
 
@@ -125,7 +127,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--work", type=Path, help="folder for the builds and venvs (default: temp)")
     parser.add_argument("--skip-sdist", action="store_true", help="leave out step 3")
+    parser.add_argument("--quick", action="store_true", help="compile without LTO (see above)")
     args = parser.parse_args()
+    if args.quick:
+        os.environ["CARGO_PROFILE_RELEASE_LTO"] = "off"
+        os.environ["CARGO_PROFILE_RELEASE_CODEGEN_UNITS"] = "16"
     work = args.work or Path(tempfile.mkdtemp(prefix="vlfs-wheel-"))
     dist = work / "dist"
     shutil.rmtree(dist, ignore_errors=True)
@@ -149,8 +155,7 @@ def main() -> int:
         run([sys.executable, "-m", "maturin", "sdist", "--out", str(dist)], cwd=ROOT)
         (sdist,) = dist.glob("*.tar.gz")
         python = pythons.get("3.11") or next(iter(pythons.values()))
-        quick = {"CARGO_PROFILE_RELEASE_LTO": "off", "CARGO_PROFILE_RELEASE_CODEGEN_UNITS": "16"}
-        results["sdist"] = smoke(python, sdist, work / "sdist", {**os.environ, **quick})
+        results["sdist"] = smoke(python, sdist, work / "sdist", dict(os.environ))
     compare(results)
     print("wheel and sdist checked")
     return 0
