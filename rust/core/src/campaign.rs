@@ -11,21 +11,24 @@
 //! history once ([`Schedule::offset`]), each seed also gets the statistics of
 //! its outputs with the offset added, at the cost of the statistics alone.
 //!
-//! Seeds run in lock-step groups of 8 (`GROUP`) on the threads (the crate's
-//! `lockstep` module): the seeds are dealt into groups in order, the last
-//! one padded with inert seeds, and each group runs on one thread from start
-//! to end, every shared coefficient read once a step for its seeds. A seed's
+//! Seeds run in lock-step groups on the threads (the crate's `lockstep`
+//! module): the seeds are dealt into groups of 8 (`GROUP`) in order, the
+//! rest into one group of the narrowest width of 1, 2, 4 or 8 that holds
+//! them ([`group_widths`]), and each group runs on one thread from start to
+//! end, every shared coefficient read once a step for its seeds. A seed's
 //! arithmetic is its own lane, in a fixed order, so its result is bitwise the
-//! same whatever the number of threads, the seeds in the call or its group.
+//! same whatever the number of threads, the seeds in the call, its group or
+//! the group's width, and the same as a single run ([`crate::Simulation`])
+//! under the same force.
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result, guarded};
-use crate::lockstep::{GROUP, Group, SeedLanes, Shared};
+use crate::lockstep::{GROUP, Group, Shared};
 use crate::model::Model;
-use crate::simd::Lanes;
+use crate::simd::{Aligned, Lanes, Width};
 use crate::waves::SeedWaves;
 
 /// One seed's harmonic components: `omega` (rad/s, `n_c`), and the real and
@@ -146,23 +149,29 @@ pub struct Statistics {
 /// Welford's running mean and variance, with extremes and cycle peaks, of
 /// every seed of a group at once (a seed a lane, each lane's arithmetic that
 /// of one seed alone: the division of the mean's update is lane-wise).
-struct Running {
+struct Running<const W: usize>
+where
+    Width<W>: Aligned,
+{
     count: f64,
-    mean: Vec<SeedLanes>,
-    m2: Vec<SeedLanes>,
-    max: Vec<SeedLanes>,
-    min: Vec<SeedLanes>,
+    mean: Vec<Lanes<W>>,
+    m2: Vec<Lanes<W>>,
+    max: Vec<Lanes<W>>,
+    min: Vec<Lanes<W>>,
     keep: usize,
     /// Each output's previous sample and the maximum of its current cycle
     /// (NaN before the first up-crossing).
-    previous: Vec<SeedLanes>,
-    cycle_max: Vec<SeedLanes>,
-    /// Per output and seed (`[k GROUP + s]`), the kept peaks and the cycles.
+    previous: Vec<Lanes<W>>,
+    cycle_max: Vec<Lanes<W>>,
+    /// Per output and seed (`[k W + s]`), the kept peaks and the cycles.
     peaks: Vec<Vec<f64>>,
     cycles: Vec<usize>,
 }
 
-impl Running {
+impl<const W: usize> Running<W>
+where
+    Width<W>: Aligned,
+{
     fn new(n: usize, keep: usize) -> Self {
         let tracked = if keep > 0 { n } else { 0 };
         Self {
@@ -174,8 +183,8 @@ impl Running {
             keep,
             previous: vec![Lanes::splat(f64::NAN); tracked],
             cycle_max: vec![Lanes::splat(f64::NAN); tracked],
-            peaks: vec![Vec::new(); tracked * GROUP],
-            cycles: vec![0; tracked * GROUP],
+            peaks: vec![Vec::new(); tracked * W],
+            cycles: vec![0; tracked * W],
         }
     }
 
@@ -183,15 +192,15 @@ impl Running {
     /// lanes; a finished cycle's maximum joins the kept peaks when it is among
     /// the `keep` largest.
     #[inline(always)]
-    fn track_peaks(&mut self, k: usize, value: SeedLanes, active: &[bool; GROUP]) {
+    fn track_peaks(&mut self, k: usize, value: Lanes<W>, active: &[bool; W]) {
         let (previous, cycle_max) = (&mut self.previous[k].0, &mut self.cycle_max[k].0);
-        for s in (0..GROUP).filter(|&s| active[s]) {
+        for s in (0..W).filter(|&s| active[s]) {
             let value = value.0[s];
             if previous[s] < 0.0 && value >= 0.0 {
                 let peak = cycle_max[s];
                 if !peak.is_nan() {
-                    self.cycles[k * GROUP + s] += 1;
-                    let peaks = &mut self.peaks[k * GROUP + s];
+                    self.cycles[k * W + s] += 1;
+                    let peaks = &mut self.peaks[k * W + s];
                     if peaks.len() < self.keep || peak > peaks[peaks.len() - 1] {
                         let at = peaks.partition_point(|&p| p >= peak);
                         peaks.insert(at, peak);
@@ -209,7 +218,7 @@ impl Running {
     /// Adds a sample of every output, a seed a lane (the peaks of the
     /// `active` lanes only).
     #[inline(always)]
-    fn add(&mut self, y: &[SeedLanes], active: &[bool; GROUP]) {
+    fn add(&mut self, y: &[Lanes<W>], active: &[bool; W]) {
         self.count += 1.0;
         let weight = Lanes::splat(1.0 / self.count);
         for (k, &value) in y.iter().enumerate() {
@@ -229,7 +238,7 @@ impl Running {
     /// Seed `s`'s statistics.
     fn finish(&self, s: usize) -> Statistics {
         let count = self.count.max(1.0);
-        let lane = |values: &[SeedLanes]| values.iter().map(|v| v.0[s]).collect();
+        let lane = |values: &[Lanes<W>]| values.iter().map(|v| v.0[s]).collect();
         let tracked = self.previous.len();
         Statistics {
             std: self.m2.iter().map(|m| (m.0[s] / count).sqrt()).collect(),
@@ -237,9 +246,9 @@ impl Running {
             min: lane(&self.min),
             mean: lane(&self.mean),
             peaks: (0..tracked)
-                .map(|k| self.peaks[k * GROUP + s].clone())
+                .map(|k| self.peaks[k * W + s].clone())
                 .collect(),
-            cycles: (0..tracked).map(|k| self.cycles[k * GROUP + s]).collect(),
+            cycles: (0..tracked).map(|k| self.cycles[k * W + s]).collect(),
         }
     }
 }
@@ -290,13 +299,15 @@ pub fn check(model: &Model, schedule: &Schedule<'_>, harmonics: &Harmonics<'_>) 
 
 /// The force at `step` (N, a seed a lane): the waves, the ramp, the extra force.
 #[inline(always)]
-fn force_at(
-    waves: &mut SeedWaves<GROUP>,
+fn force_at<const W: usize>(
+    waves: &mut SeedWaves<W>,
     schedule: &Schedule<'_>,
     dt: f64,
     step: usize,
-    force: &mut [SeedLanes],
-) {
+    force: &mut [Lanes<W>],
+) where
+    Width<W>: Aligned,
+{
     let t = step as f64 * dt;
     force.copy_from_slice(waves.at(step));
     if schedule.ramp > 0.0 && t < schedule.ramp {
@@ -311,17 +322,20 @@ fn force_at(
     }
 }
 
-/// The seeds of one group (at most [`GROUP`]), `record`ed ones keeping their
-/// output history; `done` counts each seed as it ends. `cancel` is polled
-/// every 1024 steps.
-fn run_group(
+/// The seeds of one group of width `W` (at most `W` seeds), `record`ed ones
+/// keeping their output history; `done` counts each seed as it ends.
+/// `cancel` is polled every 1024 steps.
+fn run_group<const W: usize>(
     shared: &Shared<'_>,
     schedule: &Schedule<'_>,
     seeds: &[Harmonics<'_>],
     record: &[bool],
     cancel: &AtomicBool,
     done: &AtomicUsize,
-) -> Vec<SeedOutcome> {
+) -> Vec<SeedOutcome>
+where
+    Width<W>: Aligned,
+{
     let model = shared.model;
     let (n, dt, n_out) = (model.n(), model.dt(), model.n_outputs());
     let mut outcomes: Vec<Option<SeedOutcome>> = vec![None; seeds.len()];
@@ -346,8 +360,7 @@ fn run_group(
     }
     // Lanes past the seeds and of refused seeds are inert: no waves (the shared
     // extra force only), no results.
-    let mut active: [bool; GROUP] =
-        std::array::from_fn(|s| s < seeds.len() && outcomes[s].is_none());
+    let mut active: [bool; W] = std::array::from_fn(|s| s < seeds.len() && outcomes[s].is_none());
     let none = Harmonics {
         omega: &[],
         real: &[],
@@ -356,8 +369,8 @@ fn run_group(
     let lanes: Vec<Harmonics> = (0..seeds.len())
         .map(|s| if active[s] { seeds[s] } else { none })
         .collect();
-    let mut waves = SeedWaves::<GROUP>::new(&lanes, n, dt);
-    let mut end = |s: usize, outcome: SeedOutcome, active: &mut [bool; GROUP]| {
+    let mut waves = SeedWaves::<W>::new(&lanes, n, dt);
+    let mut end = |s: usize, outcome: SeedOutcome, active: &mut [bool; W]| {
         outcomes[s] = Some(outcome);
         active[s] = false;
         done.fetch_add(1, Ordering::Relaxed);
@@ -367,7 +380,7 @@ fn run_group(
         #[inline(always)]
         || force_at(&mut waves, schedule, dt, 0, &mut force),
     );
-    let (mut group, mut finite) = Group::new(shared, &force);
+    let (mut group, mut finite) = Group::<W>::at_rest(shared, &force);
     let mut stats = Running::new(n_out, schedule.peaks);
     let mut offset_stats = schedule.offset.map(|_| Running::new(n_out, schedule.peaks));
     let recording = (0..seeds.len()).any(|s| active[s] && record.get(s) == Some(&true));
@@ -380,7 +393,7 @@ fn run_group(
                     force_at(&mut waves, schedule, dt, step, &mut force);
                     finite = group.step(&force);
                 }
-                for s in 0..GROUP {
+                for s in 0..W {
                     if active[s] && !finite[s] {
                         let time = step as f64 * dt;
                         end(s, Err(Error::Diverged { step, time }), &mut active);
@@ -416,7 +429,7 @@ fn run_group(
                     }
                 }
                 if step % 1024 == 0 && cancel.load(Ordering::Relaxed) {
-                    for s in 0..GROUP {
+                    for s in 0..W {
                         if active[s] {
                             end(s, Err(Error::Cancelled), &mut active);
                         }
@@ -425,7 +438,7 @@ fn run_group(
             }
         },
     );
-    for s in (0..GROUP).filter(|&s| active[s]).collect::<Vec<_>>() {
+    for s in (0..W).filter(|&s| active[s]).collect::<Vec<_>>() {
         let statistics = std::iter::once(&stats)
             .chain(&offset_stats)
             .map(|running| running.finish(s))
@@ -446,8 +459,49 @@ fn run_group(
         .collect()
 }
 
+/// The shared iteration of a campaign's groups; refuses an explicit scheme.
+fn shared(model: &Model) -> Result<Shared<'_>> {
+    let scheme = model.scheme().implicit().ok_or(Error::Scheme {
+        argument: "scheme",
+        reason: "\"rk4\" (explicit, for cross-checks with WEC-Sim) is for single runs; \
+                 seed campaigns use \"newmark\" or \"generalized-alpha\"",
+    })?;
+    Shared::new(model, scheme)
+}
+
+/// The widths of the groups `seeds` seeds are dealt into, in order: groups of
+/// [`GROUP`], then the rest in the narrowest of 1, 2, 4 and 8 that holds it
+/// (a lane costs little next to the coefficients every lane reads once a
+/// step, so one group of 4 for 3 seeds is cheaper than one of 2 and one of 1).
+fn group_widths(seeds: usize) -> Vec<usize> {
+    let mut widths = vec![GROUP; seeds / GROUP];
+    let rest = seeds % GROUP;
+    if rest > 0 {
+        widths.push(rest.next_power_of_two());
+    }
+    widths
+}
+
+/// [`run_group`] in a group of width `width` (1, 2, 4 or 8).
+fn run_group_of(
+    width: usize,
+    shared: &Shared<'_>,
+    schedule: &Schedule<'_>,
+    seeds: &[Harmonics<'_>],
+    record: &[bool],
+    cancel: &AtomicBool,
+    done: &AtomicUsize,
+) -> Vec<SeedOutcome> {
+    match width {
+        1 => run_group::<1>(shared, schedule, seeds, record, cancel, done),
+        2 => run_group::<2>(shared, schedule, seeds, record, cancel, done),
+        4 => run_group::<4>(shared, schedule, seeds, record, cancel, done),
+        _ => run_group::<GROUP>(shared, schedule, seeds, record, cancel, done),
+    }
+}
+
 /// Runs one seed (with `record`, keeping its output history), in a group of
-/// its own: its result is bitwise the same as in any group of
+/// its own, of width 1: its result is bitwise the same as in any group of
 /// [`run_seeds`]. `cancel` is polled every 1024 steps.
 pub fn run_seed(
     model: &Model,
@@ -457,17 +511,18 @@ pub fn run_seed(
     cancel: &AtomicBool,
 ) -> SeedOutcome {
     check(model, schedule, harmonics)?;
-    let shared = Shared::new(model)?;
+    let shared = shared(model)?;
     let done = AtomicUsize::new(0);
-    let mut outcome = run_group(&shared, schedule, &[*harmonics], &[record], cancel, &done);
+    let mut outcome = run_group::<1>(&shared, schedule, &[*harmonics], &[record], cancel, &done);
     outcome.pop().unwrap_or(Err(Error::Cancelled))
 }
 
-/// Runs every seed in lock-step groups of 8 (`GROUP`; the seeds in order, the
-/// last group padded) on `threads` threads (at least one); `done` counts
-/// seeds as they end, and setting `cancel` stops the campaign early (the
-/// seeds not finished then come back as [`Error::Cancelled`]). A group that
-/// panics (a bug) gives its seeds [`Error::Internal`], the others go on.
+/// Runs every seed in lock-step groups ([`group_widths`]: groups of 8, the
+/// seeds in order, the rest in one narrower group) on `threads` threads (at
+/// least one); `done` counts seeds as they end, and setting `cancel` stops
+/// the campaign early (the seeds not finished then come back as
+/// [`Error::Cancelled`]). A group that panics (a bug) gives its seeds
+/// [`Error::Internal`], the others go on.
 pub fn run_seeds(
     model: &Model,
     schedule: &Schedule<'_>,
@@ -477,7 +532,7 @@ pub fn run_seeds(
     cancel: &AtomicBool,
     done: &AtomicUsize,
 ) -> Vec<SeedOutcome> {
-    let shared = match Shared::new(model) {
+    let shared = match shared(model) {
         Ok(shared) => shared,
         Err(err) => {
             done.fetch_add(seeds.len(), Ordering::Relaxed);
@@ -490,12 +545,13 @@ pub fn run_seeds(
     let record: Vec<bool> = (0..seeds.len())
         .map(|k| record.get(k).copied().unwrap_or(false))
         .collect();
+    let widths = group_widths(seeds.len());
     let groups: Vec<(&[Harmonics], &[bool])> =
         seeds.chunks(GROUP).zip(record.chunks(GROUP)).collect();
     let sizes: Vec<usize> = groups.iter().map(|(seeds, _)| seeds.len()).collect();
     let run = |g: usize| {
         let (seeds, record) = groups[g];
-        run_group(&shared, schedule, seeds, record, cancel, done)
+        run_group_of(widths[g], &shared, schedule, seeds, record, cancel, done)
     };
     run_groups(&sizes, threads, cancel, done, run)
 }
@@ -604,7 +660,7 @@ mod tests {
             5.0, -1.0, 0.5, 3.0, 1.0, -2.0, 1.0, 2.0, 4.0, -1.0, 0.0, 9.0,
         ];
         // Lane 0 the signal, lane 1 its negative, the other lanes inactive.
-        let active = std::array::from_fn(|s| s < 2);
+        let active: [bool; GROUP] = std::array::from_fn(|s| s < 2);
         for (keep, want) in [(2, vec![4.0, 3.0]), (1, vec![4.0])] {
             let mut running = Running::new(1, keep);
             for value in signal {

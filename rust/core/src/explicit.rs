@@ -17,9 +17,10 @@ use faer::Mat;
 use faer::linalg::solvers::Solve;
 
 use crate::error::{Error, Result};
+use crate::group_memory::GroupMemory;
+use crate::iteration::{System, factor_spd, square};
 use crate::matvec::LaneMatrix;
-use crate::memory::Memory;
-use crate::stepper::{System, factor_spd, square};
+use crate::simd::{single, single_mut};
 
 /// `a = M^{-1} (f - R - C x - B v)` at `[x; v]`.
 struct Dynamics {
@@ -45,7 +46,7 @@ pub(crate) struct Rk4 {
     n: usize,
     dt: f64,
     dynamics: Dynamics,
-    memory: Option<Memory>,
+    memory: Option<GroupMemory<1>>,
     /// `dt K_0 / 2`.
     k0_half: Option<LaneMatrix>,
     /// `[x; v]` at the current step, and the acceleration there.
@@ -131,7 +132,7 @@ impl Rk4 {
         let mut restoring = Mat::zeros(n, 2 * n);
         restoring.subcols_mut(0, n).copy_from(&stiffness);
         restoring.subcols_mut(n, n).copy_from(&damping);
-        let memory = system.memory(v0);
+        let memory = GroupMemory::for_single_run(system.radiation, n, dt, v0);
         let k0_half = system.k0_half().map(|k| LaneMatrix::new(k.as_ref()));
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);
@@ -217,9 +218,9 @@ impl Rk4 {
         if let Some(memory) = &mut self.memory {
             // The memory starts holding v_0; from then on, the velocity just left.
             if self.step > 1 {
-                memory.push(&self.previous_velocity);
+                crate::simd::widest(|| memory.push(single(&self.previous_velocity)));
             }
-            memory.history(&mut self.memory_force);
+            crate::simd::widest(|| memory.history(single_mut(&mut self.memory_force)));
         }
         if let Some(k0_half) = &self.k0_half {
             let current = &mut self.stage[..n];

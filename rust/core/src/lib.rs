@@ -14,19 +14,25 @@
 //! it. The memory integral uses the trapezoid rule on the step grid,
 //! and its current-step term is implicit ([`memory`]), so stiffness ratios of
 //! 1e7 and more (connectors next to hydrostatics) stay unconditionally stable.
-//! The effective matrix is factorised and inverted once per run ([`stepper`]);
-//! a step is the memory history, exact but cheap (blocked near lags, FFT far
-//! lags, identical modules together: [`memory`]) or from a state-space fit,
-//! plus one matrix-vector product. Seed campaigns step their seeds in
-//! lock-step groups, SIMD lanes across the seeds ([`campaign`]).
+//! The effective matrix is factorised and inverted once per run; a step is
+//! the memory history, exact but cheap (blocked near lags, FFT far lags,
+//! identical modules together: [`memory`]) or from a state-space fit, plus
+//! one matrix-vector product. Runs are stepped in lock-step groups, SIMD
+//! lanes across them: a seed campaign's seeds up to eight at a time
+//! ([`campaign`]), a single run as a group of one, with the same code and so
+//! bitwise the same results (but for a state-space memory, whose channels a
+//! single run steps across the lanes instead, the same to round-off).
 //!
 //! This crate knows nothing of Python; `vlfs-py` binds it.
 
 pub mod array;
 mod blocked;
 pub mod campaign;
+mod channel_state_space;
 pub mod error;
 pub mod explicit;
+mod group_memory;
+mod iteration;
 mod lockstep;
 mod matvec;
 pub mod memory;
@@ -37,7 +43,6 @@ mod simd;
 pub mod simulation;
 mod sparse;
 mod state_space;
-pub mod stepper;
 mod waves;
 
 pub use array::ArrayView;

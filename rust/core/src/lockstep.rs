@@ -1,176 +1,137 @@
-//! Lock-step seed groups: [`GROUP`] seeds of one model stepped together on one
-//! thread, SIMD lanes across the seeds ([`Lanes`]), every state a seed a lane.
+//! Lock-step groups: `W` runs of one model stepped together on one thread,
+//! SIMD lanes across the runs ([`Lanes`]), every state a run a lane. A seed
+//! campaign's groups are up to [`GROUP`] wide, and a single run
+//! ([`crate::Simulation`]) is a group of width 1.
 //!
-//! A step is the one of [`crate::stepper`] for all the seeds at once: the
-//! memory's history ([`SeedRadiation`]: the state-space modes or the convolution,
-//! their coefficients read once for the group), the `n x 4n` gain times the
-//! `4n x GROUP` states, the Newmark update. The gain, output and state-space
-//! coefficients and the convolution's spectra are read once a step for the
-//! whole group (the near lags' kernel once per seed and block, once per step
-//! for all of them), and each lane does its seed's arithmetic
-//! alone, in the order of the one-seed kernels, with no sum across lanes: a
-//! seed's result is bitwise the same whatever the other seeds of its group,
-//! its lane, the batch or the threads (the group is always [`GROUP`] wide,
-//! padded with inert seeds). A seed whose state turns non-finite keeps being
-//! stepped with the others (its NaNs stay in its lane) and is reported by
-//! [`Group::step`].
+//! A step is the memory's history ([`GroupMemory`]: the state-space modes or
+//! the convolution, their coefficients read once for the group), the
+//! `n x 4n` (or `n x 3n`) gain of the [`Iteration`] times the group's states,
+//! and the scheme's update. The gain, output and state-space coefficients
+//! and the convolution's spectra are read once a step for the whole group,
+//! and each lane does its run's arithmetic alone, in a fixed order, with no
+//! sum across lanes: a run's result is bitwise the same whatever the width of
+//! its group, its lane, the other runs, the batch or the threads. A run whose
+//! state turns non-finite keeps being stepped with the others (its NaNs stay
+//! in its lane) and is reported by [`Group::step`].
 
-use crate::error::{Error, Result};
-use crate::memory::MemoryConvolution;
-use crate::model::{Model, Radiation};
+use std::sync::Arc;
+
+use crate::error::Result;
+use crate::group_memory::GroupMemory;
+use crate::iteration::Iteration;
+use crate::model::Model;
 use crate::scheme::Implicit;
-use crate::simd::{LANES, Lanes, flat, flat_mut};
-use crate::state_space::SeedStateSpace;
-use crate::stepper::Iteration;
+use crate::simd::{Aligned, LANES, Lanes, Width, flat, flat_mut, single};
 
-/// Seeds stepped together: one AVX-512 vector of `f64` a state.
+/// The widest group: one AVX-512 vector of `f64` a state.
 pub(crate) const GROUP: usize = LANES;
 
-/// A group's states, a seed a lane.
-pub(crate) type SeedLanes = Lanes<GROUP>;
-
-/// The memory of a group's seeds (made once per group, so the variants'
-/// sizes do not matter).
-#[derive(Debug, Clone)]
-#[allow(clippy::large_enum_variant)]
-enum SeedRadiation {
-    /// The convolution of every seed, seed by seed (`[s n + i]`), with the
-    /// group's velocities and histories gathered that way.
-    Convolution {
-        memory: MemoryConvolution,
-        velocity: Vec<f64>,
-        history: Vec<f64>,
-    },
-    StateSpace(SeedStateSpace<GROUP>),
-}
-
-impl SeedRadiation {
-    /// `out` = the history part of the memory force at the next step.
-    #[inline(always)]
-    fn history(&mut self, out: &mut [SeedLanes]) {
-        match self {
-            SeedRadiation::Convolution {
-                memory, history, ..
-            } => {
-                memory.history(history);
-                let n = out.len();
-                for (i, out) in out.iter_mut().enumerate() {
-                    *out = Lanes(std::array::from_fn(|s| history[s * n + i]));
-                }
-            }
-            SeedRadiation::StateSpace(memory) => memory.history(out),
-        }
-    }
-
-    /// Records the velocities of the step just taken.
-    #[inline(always)]
-    fn push(&mut self, v: &[SeedLanes]) {
-        match self {
-            SeedRadiation::Convolution {
-                memory, velocity, ..
-            } => {
-                let n = v.len();
-                for (i, v) in v.iter().enumerate() {
-                    for (s, &value) in v.0.iter().enumerate() {
-                        velocity[s * n + i] = value;
-                    }
-                }
-                memory.push(velocity);
-            }
-            SeedRadiation::StateSpace(memory) => memory.push(v),
-        }
-    }
-}
-
-/// What every group of a campaign shares: the model, its factorised iteration,
-/// and its memory at rest (each group starts from a copy).
+/// What every group of a model shares: the model, the scheme and its
+/// factorised iteration.
 pub(crate) struct Shared<'m> {
     pub(crate) model: &'m Model,
     scheme: Implicit,
-    iteration: Iteration,
-    memory: Option<SeedRadiation>,
+    iteration: Arc<Iteration>,
 }
 
 impl<'m> Shared<'m> {
-    /// Refuses an explicit scheme: seeds are stepped by an implicit one.
-    pub(crate) fn new(model: &'m Model) -> Result<Self> {
-        let scheme = model.scheme().implicit().ok_or(Error::Scheme {
-            argument: "scheme",
-            reason: "\"rk4\" (explicit, for cross-checks with WEC-Sim) is for single runs; \
-                     seed campaigns use \"newmark\" or \"generalized-alpha\"",
-        })?;
-        let system = model.system();
-        let (n, dt) = (system.n, system.dt);
-        let iteration = Iteration::new(&system, scheme)?;
-        let memory = match system.radiation {
-            Radiation::None => None,
-            Radiation::StateSpace { fit, .. } => {
-                Some(SeedRadiation::StateSpace(SeedStateSpace::new(fit)))
-            }
-            Radiation::Convolution { kernel, evaluation } => {
-                let lags = kernel.lags();
-                Some(SeedRadiation::Convolution {
-                    memory: MemoryConvolution::for_seeds(
-                        kernel.data(),
-                        lags,
-                        n,
-                        dt,
-                        GROUP,
-                        evaluation.plan(lags),
-                    ),
-                    velocity: vec![0.0; GROUP * n],
-                    history: vec![0.0; GROUP * n],
-                })
-            }
-        };
+    /// Factorises the iteration of `model` stepped by `scheme`.
+    pub(crate) fn new(model: &'m Model, scheme: Implicit) -> Result<Self> {
         Ok(Self {
             model,
             scheme,
-            iteration,
-            memory,
+            iteration: Arc::new(Iteration::new(&model.system(), scheme)?),
         })
     }
 }
 
-/// The evolving states of a group's seeds.
-pub(crate) struct Group<'s> {
-    shared: &'s Iteration,
-    n: usize,
-    scheme: Implicit,
-    /// `[x; v; a]` and the gain's input, as in [`crate::stepper::Stepper`].
-    state: Vec<SeedLanes>,
-    input: Vec<SeedLanes>,
-    memory: Option<SeedRadiation>,
-    /// Memory force `R_n` and external force `F_n` at the current step.
-    memory_force: Vec<SeedLanes>,
-    force: Vec<SeedLanes>,
-    history: Vec<SeedLanes>,
-    acceleration: Vec<SeedLanes>,
+impl Group<1> {
+    /// A single run ([`crate::Simulation`]) from `x0`, `v0` under `f0`, as
+    /// [`Group::new`] with the memory [`GroupMemory::for_single_run`]:
+    /// bitwise a campaign seed's but for a state-space memory (to round-off).
+    pub(crate) fn single_run(
+        shared: &Shared<'_>,
+        x0: &[f64],
+        v0: &[f64],
+        f0: &[f64],
+    ) -> (Self, [bool; 1]) {
+        let model = shared.model;
+        let memory = GroupMemory::for_single_run(model.radiation(), model.n(), model.dt(), v0);
+        Self::with_memory(shared, single(x0), single(v0), single(f0), memory)
+    }
 }
 
-impl<'s> Group<'s> {
-    /// Starts every seed at rest under the force `f0` at t = 0 (N, a seed a
-    /// lane); returns the group and which lanes are finite.
-    pub(crate) fn new(shared: &'s Shared<'_>, f0: &[SeedLanes]) -> (Self, [bool; GROUP]) {
+/// The evolving states of a group of `W` runs.
+pub(crate) struct Group<const W: usize>
+where
+    Width<W>: Aligned,
+{
+    iteration: Arc<Iteration>,
+    n: usize,
+    scheme: Implicit,
+    /// `[x; v; a]`: displacement, velocity and acceleration at the current step.
+    state: Vec<Lanes<W>>,
+    /// The gain's input: the next step's force terms, then
+    /// [`crate::iteration::Update::gain_input`].
+    input: Vec<Lanes<W>>,
+    memory: Option<GroupMemory<W>>,
+    /// Memory force `R_n` and external force `F_n` at the current step.
+    memory_force: Vec<Lanes<W>>,
+    force: Vec<Lanes<W>>,
+    history: Vec<Lanes<W>>,
+    acceleration: Vec<Lanes<W>>,
+}
+
+impl<const W: usize> Group<W>
+where
+    Width<W>: Aligned,
+{
+    /// Starts every run at `x0`, `v0` (m, m/s and rad, rad/s) under the force
+    /// `f0` at t = 0 (N), a run a lane; the initial acceleration solves
+    /// `M a_0 = f0 - B v0 - C x0` (the memory force is zero at t = 0). Returns
+    /// the group and which lanes are finite.
+    pub(crate) fn new(
+        shared: &Shared<'_>,
+        x0: &[Lanes<W>],
+        v0: &[Lanes<W>],
+        f0: &[Lanes<W>],
+    ) -> (Self, [bool; W]) {
+        let model = shared.model;
+        let memory = GroupMemory::new(model.radiation(), model.n(), model.dt(), v0);
+        Self::with_memory(shared, x0, v0, f0, memory)
+    }
+
+    /// [`Group::new`] with the memory `memory`.
+    fn with_memory(
+        shared: &Shared<'_>,
+        x0: &[Lanes<W>],
+        v0: &[Lanes<W>],
+        f0: &[Lanes<W>],
+        memory: Option<GroupMemory<W>>,
+    ) -> (Self, [bool; W]) {
         let n = shared.model.n();
-        let zeros = vec![0.0; n];
         let mut acceleration = vec![Lanes::ZERO; n];
-        for s in 0..GROUP {
-            let f: Vec<f64> = f0.iter().map(|f| f.0[s]).collect();
-            let a0 = shared.iteration.initial_acceleration(&zeros, &zeros, &f);
+        let lane =
+            |values: &[Lanes<W>], s: usize| -> Vec<f64> { values.iter().map(|v| v.0[s]).collect() };
+        for s in 0..W {
+            let a0 =
+                shared
+                    .iteration
+                    .initial_acceleration(&lane(x0, s), &lane(v0, s), &lane(f0, s));
             for (a, value) in acceleration.iter_mut().zip(a0) {
                 a.0[s] = value;
             }
         }
-        let mut state = vec![Lanes::ZERO; 2 * n];
+        let mut state = x0.to_vec();
+        state.extend_from_slice(v0);
         state.extend_from_slice(&acceleration);
         let group = Self {
-            shared: &shared.iteration,
+            iteration: Arc::clone(&shared.iteration),
             n,
             scheme: shared.scheme,
             state,
             input: vec![Lanes::ZERO; shared.iteration.gain.cols()],
-            memory: shared.memory.clone(),
+            memory,
             memory_force: vec![Lanes::ZERO; n],
             force: f0.to_vec(),
             history: vec![Lanes::ZERO; n],
@@ -180,21 +141,32 @@ impl<'s> Group<'s> {
         (group, finite)
     }
 
-    /// Displacement at the current step (m, rad), a seed a lane.
-    pub(crate) fn displacement(&self) -> &[SeedLanes] {
+    /// [`Group::new`] with every run at rest.
+    pub(crate) fn at_rest(shared: &Shared<'_>, f0: &[Lanes<W>]) -> (Self, [bool; W]) {
+        let rest = vec![Lanes::ZERO; shared.model.n()];
+        Self::new(shared, &rest, &rest, f0)
+    }
+
+    /// Displacement at the current step (m, rad), a run a lane.
+    pub(crate) fn displacement(&self) -> &[Lanes<W>] {
         &self.state[..self.n]
     }
 
-    /// Velocity at the current step (m/s, rad/s), a seed a lane.
-    pub(crate) fn velocity(&self) -> &[SeedLanes] {
+    /// Velocity at the current step (m/s, rad/s), a run a lane.
+    pub(crate) fn velocity(&self) -> &[Lanes<W>] {
         &self.state[self.n..2 * self.n]
+    }
+
+    /// Acceleration at the current step (m/s^2, rad/s^2), a run a lane.
+    pub(crate) fn acceleration(&self) -> &[Lanes<W>] {
+        &self.state[2 * self.n..]
     }
 
     /// Whether each lane's displacement, velocity and acceleration are finite:
     /// `0 w` is zero for a finite `w` and NaN otherwise, and a NaN stays in
     /// the sums (four, for the additions' latency).
     #[inline(always)]
-    fn finite(&self) -> [bool; GROUP] {
+    fn finite(&self) -> [bool; W] {
         let mut sums = [Lanes::ZERO; 4];
         for w in self.state.chunks(4) {
             for (sum, &w) in sums.iter_mut().zip(w) {
@@ -206,13 +178,11 @@ impl<'s> Group<'s> {
         std::array::from_fn(|s| sum.0[s] == 0.0)
     }
 
-    /// Advances every seed one step to `t + dt` under the external force
-    /// `f_next` at `t + dt` (N, a seed a lane), lane by lane the arithmetic of
-    /// [`crate::stepper::Stepper::step`] (to round-off with a state-space
-    /// memory, see `SeedRotations`); returns which lanes are finite. Call it
-    /// inside [`crate::simd::widest`].
+    /// Advances every run one step to `t + dt` under the external force
+    /// `f_next` at `t + dt` (N, a run a lane); returns which lanes are finite.
+    /// Call it inside [`crate::simd::widest`].
     #[inline(always)]
-    pub(crate) fn step(&mut self, f_next: &[SeedLanes]) -> [bool; GROUP] {
+    pub(crate) fn step(&mut self, f_next: &[Lanes<W>]) -> [bool; W] {
         let n = self.n;
         let alpha_f = self.scheme.alpha_f;
         let keep = 1.0 - alpha_f;
@@ -226,9 +196,10 @@ impl<'s> Group<'s> {
         for (i, f) in flat_mut(&mut self.input[..n]).iter_mut().enumerate() {
             *f = keep * (next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
         }
-        let update = self.shared.update;
+        let iteration = &*self.iteration;
+        let update = iteration.update;
         update.gain_input(flat(&self.state), flat_mut(&mut self.input));
-        self.shared
+        iteration
             .gain
             .apply_across(&self.input, &mut self.acceleration);
         update.advance(
@@ -237,7 +208,7 @@ impl<'s> Group<'s> {
             flat(&self.acceleration),
         );
         let finite = self.finite();
-        if let Some(k0_half) = &self.shared.k0_half {
+        if let Some(k0_half) = &iteration.k0_half {
             // R_{n+1} = dt K_0 v_{n+1} / 2 + history
             k0_half.apply_across(&self.state[n..2 * n], &mut self.memory_force);
             for (r, &h) in self.memory_force.iter_mut().zip(&self.history) {
@@ -261,7 +232,7 @@ mod tests {
     use crate::memory::{MemoryEvaluation, ModalFit, Mode};
     use crate::model::{ModelInputs, RadiationInputs};
     use crate::scheme::Scheme;
-    use crate::stepper::Stepper;
+    use crate::simulation::{RunInputs, Simulation};
 
     /// A 4-DOF chain: two 2-DOF modules, a spring between them.
     const N: usize = 4;
@@ -317,41 +288,101 @@ mod tests {
         ModalFit::new(N, modes).unwrap()
     }
 
+    /// Seed `s`'s force on DOF `i` at `step` (N), and its initial
+    /// displacement and velocity.
+    fn force(step: usize, s: usize, i: usize) -> f64 {
+        (0.3 * step as f64 + 1.7 * s as f64 + i as f64).sin() * (1.0 + s as f64)
+    }
+
+    fn start(s: usize, i: usize) -> [f64; 2] {
+        [
+            0.01 * (s + i) as f64 - 0.02,
+            0.1 * ((s * 3 + i) % 5) as f64 - 0.2,
+        ]
+    }
+
+    const STEPS: usize = 700;
+
+    /// The displacements and velocities of the seeds `seeds` (a lane each)
+    /// stepped in a group of width `W`, `[step][lane][x, v][DOF]`.
+    fn group_run<const W: usize>(model: &Model, seeds: [usize; W]) -> Vec<[[[f64; N]; 2]; W]>
+    where
+        Width<W>: Aligned,
+    {
+        let lanes = |value: &dyn Fn(usize, usize) -> f64| -> Vec<Lanes<W>> {
+            (0..N)
+                .map(|i| Lanes::new(seeds.map(|s| value(s, i))))
+                .collect()
+        };
+        let shared = Shared::new(model, model.scheme().implicit().unwrap()).unwrap();
+        let (x0, v0) = (lanes(&|s, i| start(s, i)[0]), lanes(&|s, i| start(s, i)[1]));
+        let (mut group, finite) = Group::new(&shared, &x0, &v0, &lanes(&|s, i| force(0, s, i)));
+        assert_eq!(finite, [true; W]);
+        let states = |group: &Group<W>| {
+            std::array::from_fn(|l| {
+                [group.displacement(), group.velocity()].map(|x| std::array::from_fn(|i| x[i].0[l]))
+            })
+        };
+        let mut run = vec![states(&group)];
+        for step in 1..STEPS {
+            let f = lanes(&|s, i| force(step, s, i));
+            let finite = crate::simd::widest(|| group.step(&f));
+            assert_eq!(finite, [true; W]);
+            run.push(states(&group));
+        }
+        run
+    }
+
+    /// Seed `s` as a single run ([`Simulation`]), `[step][x, v][DOF]`.
+    fn single_run(model: &Model, s: usize) -> Vec<[[f64; N]; 2]> {
+        let f: Vec<f64> = (0..STEPS)
+            .flat_map(|step| (0..N).map(move |i| force(step, s, i)))
+            .collect();
+        let (x0, v0): (Vec<f64>, Vec<f64>) = (0..N).map(|i| start(s, i).into()).unzip();
+        let (shape, vector) = ([STEPS, N], [N]);
+        let inputs = RunInputs {
+            force: ArrayView::new(&f, &shape),
+            force_midpoint: None,
+            x0: Some(ArrayView::new(&x0, &vector)),
+            v0: Some(ArrayView::new(&v0, &vector)),
+            store_states: true,
+        };
+        let record = Simulation::new(model, &inputs).unwrap().run().unwrap();
+        (0..STEPS)
+            .map(|step| {
+                [&record.displacement, &record.velocity]
+                    .map(|x| std::array::from_fn(|i| x[step * N + i]))
+            })
+            .collect()
+    }
+
     #[test]
-    fn every_lane_is_a_stepper_of_its_own() {
+    fn a_seed_is_bitwise_the_same_in_any_lane_of_any_width_and_alone() {
         // Newmark and generalized-alpha (R_{n+1} from dt K_0 / 2), the
-        // state-space memory, the convolution by FFT far lags and blocked;
-        // bitwise but for the state-space rotations, stepped a pass of
-        // several steps at a time (to round-off, see SeedRotations). A
-        // convolution column's sums are its own whatever the other columns
-        // (see blocked.rs), so a convolution lane is bitwise its Stepper.
+        // state-space memory, the convolution by FFT far lags and blocked,
+        // no memory; every seed from its own nonzero start. Each seed in a
+        // group of 8, of 4 and of 2 (in other lanes, with other seeds), alone
+        // in a group of 1 and as a single run: the same bits at every step
+        // (a single run to round-off with a state-space memory, whose
+        // channels it steps across the lanes).
         let (dt, lags) = (0.05, 300);
         let k = kernel(lags, dt);
         let kernel_shape = [lags, N, N];
         let kernel = ArrayView::new(&k, &kernel_shape);
         let blocked = MemoryEvaluation::Blocked(NonZeroUsize::new(7).unwrap());
-        for (scheme, evaluation, fitted) in [
-            (
-                Scheme::newmark(0.25, 0.5).unwrap(),
-                MemoryEvaluation::Automatic,
-                true,
-            ),
-            (
-                Scheme::generalized_alpha(0.8).unwrap(),
-                MemoryEvaluation::Automatic,
-                true,
-            ),
-            (
-                Scheme::generalized_alpha(0.8).unwrap(),
-                MemoryEvaluation::Automatic,
-                false,
-            ),
-            (Scheme::newmark(0.25, 0.5).unwrap(), blocked, false),
+        let convolution = |evaluation| RadiationInputs::Convolution { kernel, evaluation };
+        let state_space = || RadiationInputs::StateSpace { kernel, fit: fit() };
+        let newmark = Scheme::newmark(0.25, 0.5).unwrap();
+        let alpha = Scheme::generalized_alpha(0.8).unwrap();
+        for (scheme, radiation) in [
+            (newmark, state_space()),
+            (alpha, state_space()),
+            (alpha, convolution(MemoryEvaluation::Automatic)),
+            (newmark, convolution(blocked)),
+            (alpha, RadiationInputs::None),
         ] {
-            let radiation = match fitted {
-                true => RadiationInputs::StateSpace { kernel, fit: fit() },
-                false => RadiationInputs::Convolution { kernel, evaluation },
-            };
+            let context = format!("{scheme:?} {radiation:?}");
+            let fitted = matches!(radiation, RadiationInputs::StateSpace { .. });
             let inputs = ModelInputs {
                 mass: ArrayView::new(&MASS, &SQUARE),
                 stiffness: ArrayView::new(&STIFFNESS, &SQUARE),
@@ -363,47 +394,34 @@ mod tests {
                 scheme,
             };
             let model = Model::new(&inputs).unwrap();
-            let force = |step: usize, s: usize, i: usize| {
-                (0.3 * step as f64 + 1.7 * s as f64 + i as f64).sin() * (1.0 + s as f64)
-            };
-            let lanes = |step: usize| -> Vec<SeedLanes> {
-                (0..N)
-                    .map(|i| Lanes(std::array::from_fn(|s| force(step, s, i))))
-                    .collect()
-            };
-            let shared = Shared::new(&model).unwrap();
-            let (mut group, finite) = Group::new(&shared, &lanes(0));
-            assert_eq!(finite, [true; GROUP]);
-            let zeros = [0.0; N];
-            let mut steppers: Vec<Stepper> = (0..GROUP)
-                .map(|s| {
-                    let f0: Vec<f64> = (0..N).map(|i| force(0, s, i)).collect();
-                    let implicit = scheme.implicit().unwrap();
-                    Stepper::new(&model.system(), implicit, &zeros, &zeros, &f0).unwrap()
-                })
-                .collect();
-            for step in 1..700 {
-                let finite = crate::simd::widest(|| group.step(&lanes(step)));
-                assert_eq!(finite, [true; GROUP]);
-                for (s, stepper) in steppers.iter_mut().enumerate() {
-                    let f: Vec<f64> = (0..N).map(|i| force(step, s, i)).collect();
-                    stepper.step(&f).unwrap();
-                    for i in 0..N {
-                        let got = (group.displacement()[i].0[s], group.velocity()[i].0[s]);
-                        let want = (stepper.displacement()[i], stepper.velocity()[i]);
-                        let context = format!(
-                            "{scheme:?} {evaluation:?} fitted {fitted} step {step} seed {s} DOF {i}"
-                        );
-                        if fitted {
-                            for (got, want) in [(got.0, want.0), (got.1, want.1)] {
-                                assert!(
-                                    (got - want).abs() <= 1e-13 * (1.0 + want.abs()),
-                                    "{context}"
-                                );
-                            }
-                        } else {
-                            assert_eq!(got, want, "{context}");
+            let eight = group_run(&model, [0, 1, 2, 3, 4, 5, 6, 7]);
+            let quads = [[7, 5, 3, 1], [2, 0, 6, 4]];
+            let four = quads.map(|seeds| group_run(&model, seeds));
+            let pair = [6, 3];
+            let two = group_run(&model, pair);
+            for s in 0..GROUP {
+                let alone = group_run(&model, [s]);
+                let single = single_run(&model, s);
+                let (g, l) = (0..8)
+                    .map(|k| (k / 4, k % 4))
+                    .find(|&(g, l)| quads[g][l] == s)
+                    .unwrap();
+                for (step, states) in eight.iter().enumerate() {
+                    let want = states[s];
+                    let at = format!("{context} seed {s} step {step}");
+                    assert_eq!(four[g][step][l], want, "{at}: width 4");
+                    assert_eq!(alone[step][0], want, "{at}: width 1");
+                    if fitted {
+                        let pairs = single[step].iter().flatten().zip(want.iter().flatten());
+                        for (&got, &want) in pairs {
+                            let tolerance = 1e-13 * (1.0 + want.abs());
+                            assert!((got - want).abs() <= tolerance, "{at}: a single run");
                         }
+                    } else {
+                        assert_eq!(single[step], want, "{at}: a single run");
+                    }
+                    if let Some(l) = pair.iter().position(|&q| q == s) {
+                        assert_eq!(two[step][l], want, "{at}: width 2");
                     }
                 }
             }

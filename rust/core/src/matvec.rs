@@ -13,11 +13,11 @@
 //! entry of `A` is broadcast once for all of them (eight rows at a time, so
 //! each column's vector is loaded once for eight broadcasts), and each lane
 //! sums in the order above, so lane `l` is bitwise `apply` of the `l`-th
-//! vector.
+//! vector (and one lane is `apply` itself).
 
 use faer::MatRef;
 
-use crate::simd::{LANES, Lanes};
+use crate::simd::{Aligned, LANES, Lanes, Width, flat, flat_mut};
 
 /// Lane arrays of rows summed together in registers.
 const CHUNK: usize = 4;
@@ -54,32 +54,45 @@ impl LaneMatrix {
 
     /// `y = A x` (`x` of `cols`, `y` of `rows` entries).
     pub(crate) fn apply(&self, x: &[f64], y: &mut [f64]) {
-        assert_eq!(x.len(), self.cols, "x has one entry a column");
-        assert_eq!(y.len(), self.rows, "y has one entry a row");
         crate::simd::widest(
             #[inline(always)]
-            || {
-                let mut at = 0;
-                for first in (0..self.rows).step_by(CHUNK * LANES) {
-                    let data = &self.data[at..];
-                    let y = &mut y[first..self.rows.min(first + CHUNK * LANES)];
-                    at += self.cols
-                        * match y.len().div_ceil(LANES) {
-                            1 => chunk::<LANES>(data, x, y),
-                            2 => chunk::<{ 2 * LANES }>(data, x, y),
-                            3 => chunk::<{ 3 * LANES }>(data, x, y),
-                            _ => chunk::<{ CHUNK * LANES }>(data, x, y),
-                        };
-                }
-            },
+            || self.apply_down(x, y),
         );
+    }
+
+    /// [`LaneMatrix::apply`], vectorised down the rows: call it inside
+    /// [`crate::simd::widest`].
+    #[inline(always)]
+    fn apply_down(&self, x: &[f64], y: &mut [f64]) {
+        assert_eq!(x.len(), self.cols, "x has one entry a column");
+        assert_eq!(y.len(), self.rows, "y has one entry a row");
+        let mut at = 0;
+        for first in (0..self.rows).step_by(CHUNK * LANES) {
+            let data = &self.data[at..];
+            let y = &mut y[first..self.rows.min(first + CHUNK * LANES)];
+            at += self.cols
+                * match y.len().div_ceil(LANES) {
+                    1 => chunk::<LANES>(data, x, y),
+                    2 => chunk::<{ 2 * LANES }>(data, x, y),
+                    3 => chunk::<{ 3 * LANES }>(data, x, y),
+                    _ => chunk::<{ CHUNK * LANES }>(data, x, y),
+                };
+        }
     }
 
     /// `y[i] = sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
     /// entries): lane `l` is bitwise [`LaneMatrix::apply`] of the vector of
-    /// the `l`-th lanes. Call it inside [`crate::simd::widest`].
+    /// the `l`-th lanes. One lane (`W = 1`) is vectorised down the rows
+    /// instead, as [`LaneMatrix::apply`]. Call it inside
+    /// [`crate::simd::widest`].
     #[inline(always)]
-    pub(crate) fn apply_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
+    pub(crate) fn apply_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>])
+    where
+        Width<W>: Aligned,
+    {
+        if W == 1 {
+            return self.apply_down(flat(x), flat_mut(y));
+        }
         assert_eq!(x.len(), self.cols, "x has one entry a column");
         assert_eq!(y.len(), self.rows, "y has one entry a row");
         let mut at = 0;
@@ -107,7 +120,9 @@ fn rows_across<const W: usize>(
     top: usize,
     x: &[Lanes<W>],
     y: &mut [Lanes<W>],
-) {
+) where
+    Width<W>: Aligned,
+{
     let rows = |column: &[f64]| -> [Lanes<W>; 8] {
         let a: &[f64; 8] = column[top..top + 8].try_into().unwrap();
         a.map(Lanes::splat)
@@ -160,18 +175,21 @@ fn rows_across<const W: usize>(
 /// `y = A x` for the `W` rows of a chunk (the first `y.len()`), from `data`
 /// on; returns `W`.
 #[inline(always)]
-fn chunk<const W: usize>(data: &[f64], x: &[f64], y: &mut [f64]) -> usize {
+fn chunk<const W: usize>(data: &[f64], x: &[f64], y: &mut [f64]) -> usize
+where
+    Width<W>: Aligned,
+{
     let (columns, _) = data[..W * x.len()].as_chunks::<W>();
     let mut even = Lanes::<W>::ZERO;
     let mut odd = Lanes::<W>::ZERO;
     let pairs = columns.chunks_exact(2);
     let last = pairs.remainder();
     for (pair, scales) in pairs.zip(x.chunks_exact(2)) {
-        even = Lanes(pair[0]).mul_add(Lanes::splat(scales[0]), even);
-        odd = Lanes(pair[1]).mul_add(Lanes::splat(scales[1]), odd);
+        even = Lanes::new(pair[0]).mul_add(Lanes::splat(scales[0]), even);
+        odd = Lanes::new(pair[1]).mul_add(Lanes::splat(scales[1]), odd);
     }
     if let ([column], Some(&s)) = (last, x.last()) {
-        even = Lanes(*column).mul_add(Lanes::splat(s), even);
+        even = Lanes::new(*column).mul_add(Lanes::splat(s), even);
     }
     let sum = even + odd;
     y.copy_from_slice(&sum.0[..y.len()]);
@@ -215,18 +233,21 @@ mod tests {
         }
     }
 
-    #[test]
-    fn products_across_lanes_are_the_products_of_each_lane() {
-        // Every lane of `apply_across`, bitwise `apply` of that lane's vector.
+    /// Every lane of `apply_across` on `W` lanes, bitwise `apply` of that
+    /// lane's vector.
+    fn check_across<const W: usize>()
+    where
+        Width<W>: Aligned,
+    {
         for (rows, cols) in [(1, 1), (6, 3), (30, 120), (33, 7), (70, 2)] {
             let a = Mat::from_fn(rows, cols, |i, k| ((i * 7 + k * 13) % 17) as f64 - 8.3);
             let matrix = LaneMatrix::new(a.as_ref());
-            let x: Vec<Lanes<3>> = (0..cols)
-                .map(|k| Lanes(std::array::from_fn(|l| ((k * 3 + l) as f64 * 0.7).sin())))
+            let x: Vec<Lanes<W>> = (0..cols)
+                .map(|k| Lanes::new(std::array::from_fn(|l| ((k * 3 + l) as f64 * 0.7).sin())))
                 .collect();
-            let mut y = vec![Lanes([f64::NAN; 3]); rows];
+            let mut y = vec![Lanes::splat(f64::NAN); rows];
             crate::simd::widest(|| matrix.apply_across(&x, &mut y));
-            for l in 0..3 {
+            for l in 0..W {
                 let lane: Vec<f64> = x.iter().map(|v| v.0[l]).collect();
                 let mut want = vec![0.0; rows];
                 matrix.apply(&lane, &mut want);
@@ -235,5 +256,14 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn products_across_lanes_are_the_products_of_each_lane() {
+        check_across::<1>();
+        check_across::<2>();
+        check_across::<3>();
+        check_across::<4>();
+        check_across::<8>();
     }
 }

@@ -28,7 +28,7 @@ use std::num::NonZeroUsize;
 
 use crate::blocked::BlockedSum;
 use crate::partitioned::PartitionedFft;
-pub use crate::state_space::{ModalFit, Mode, StateSpaceMemory};
+pub use crate::state_space::{ModalFit, Mode};
 
 /// How a model asks for its convolution to be evaluated. Every evaluation
 /// gives the same sum to round-off; only the cost differs.
@@ -282,31 +282,24 @@ impl MemoryConvolution {
         Self::build(kernel, n_lags, n, dt, v0, 1, evaluation)
     }
 
-    /// The memories of `seeds` systems with this kernel, from rest, as one:
-    /// velocities and histories seed by seed (`[s n + i]`), each family's
-    /// identical groups taken for every seed. Each family's kernel (near lags)
-    /// and spectra (far lags) are then read once for all the seeds, the FFT
-    /// products of a frequency bin going over all the columns at once; each
-    /// column's arithmetic is its own, the same for any values or number of
-    /// the others: a seed's memory is bitwise the same in any group, and the
-    /// same as a memory of its own ([`MemoryConvolution::new`]).
+    /// The memories of `seeds` systems with this kernel as one, from the
+    /// initial velocities `v0`: velocities and histories seed by seed
+    /// (`[s n + i]`), each family's identical groups taken for every seed.
+    /// Each family's kernel (near lags) and spectra (far lags) are then read
+    /// once for all the seeds, the FFT products of a frequency bin going over
+    /// all the columns at once; each column's arithmetic is its own, the same
+    /// for any values or number of the others: a seed's memory is bitwise the
+    /// same in any group, and the same as a memory of its own
+    /// ([`MemoryConvolution::new`]).
     pub(crate) fn for_seeds(
         kernel: &[f64],
         n_lags: usize,
         n: usize,
         dt: f64,
-        seeds: usize,
+        v0: &[f64],
         evaluation: Evaluation,
     ) -> Self {
-        Self::build(
-            kernel,
-            n_lags,
-            n,
-            dt,
-            &vec![0.0; seeds * n],
-            seeds,
-            evaluation,
-        )
+        Self::build(kernel, n_lags, n, dt, v0, v0.len() / n, evaluation)
     }
 
     /// `seeds` copies, `v0` their initial velocities seed by seed.
@@ -392,37 +385,11 @@ impl MemoryConvolution {
         }
     }
 }
-
-/// The radiation memory of a run: the exact convolution or a state-space fit
-/// (made once per run, so the variants' sizes do not matter).
-#[derive(Debug, Clone)]
-#[allow(clippy::large_enum_variant)]
-pub enum Memory {
-    Convolution(MemoryConvolution),
-    StateSpace(StateSpaceMemory),
-}
-
-impl Memory {
-    /// The history part of the memory force at the next step.
-    pub fn history(&mut self, out: &mut [f64]) {
-        match self {
-            Memory::Convolution(m) => m.history(out),
-            Memory::StateSpace(m) => m.history(out),
-        }
-    }
-
-    /// Records the velocity of the step just taken.
-    pub fn push(&mut self, v: &[f64]) {
-        match self {
-            Memory::Convolution(m) => m.push(v),
-            Memory::StateSpace(m) => m.push(v),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::Lanes;
+    use crate::state_space::SeedStateSpace;
 
     /// The trapezoid sum written out directly from its definition.
     fn direct(kernel: &[f64], n_lags: usize, n: usize, dt: f64, v: &[Vec<f64>]) -> Vec<f64> {
@@ -607,19 +574,20 @@ mod tests {
             output: 0,
         };
         let fit = ModalFit::new(1, vec![mode]).unwrap();
-        let mut fitted = StateSpaceMemory::new(&fit, &[0.0]);
+        let mut fitted = SeedStateSpace::<1>::new(&fit, &[Lanes::ZERO]);
         for step in 1..300 {
             let v = [((step * 37) % 17) as f64 - 8.0];
-            let (mut h1, mut h2) = ([0.0], [0.0]);
+            let (mut h1, mut h2) = ([0.0], [Lanes::ZERO]);
             exact.history(&mut h1);
             fitted.history(&mut h2);
+            let h2 = h2[0].0;
             // The convolution's last lag takes the trapezoid's half weight: a tail of 1e-6.
             assert!(
                 (h1[0] - h2[0]).abs() < 1e-5 * (1.0 + h1[0].abs()),
                 "step {step}: {h1:?} {h2:?}"
             );
             exact.push(&v);
-            fitted.push(&v);
+            fitted.push(&[Lanes::new(v)]);
         }
     }
 }

@@ -5,11 +5,11 @@
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
+use crate::iteration::System;
 use crate::memory::{MemoryEvaluation, ModalFit};
 use crate::scheme::Scheme;
-use crate::simd::Lanes;
+use crate::simd::{Aligned, Lanes, Width};
 use crate::sparse::SparseLanes;
-use crate::stepper::System;
 
 /// What a model is made of, as borrowed row-major arrays (checked and copied by [`Model::new`]).
 #[derive(Debug, Clone)]
@@ -299,7 +299,9 @@ impl Model {
         x: &[Lanes<W>],
         v: &[Lanes<W>],
         y: &mut [Lanes<W>],
-    ) {
+    ) where
+        Width<W>: Aligned,
+    {
         y.fill(Lanes::ZERO);
         for (matrix, state) in [(&self.output_displacement, x), (&self.output_velocity, v)] {
             if let Some(m) = matrix {

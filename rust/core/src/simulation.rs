@@ -1,11 +1,14 @@
-//! A whole run of a model: its forcing and start, the stepper, and what is
-//! recorded of it.
+//! A whole run of a model: its forcing and start, the stepping (an implicit
+//! scheme's as a lock-step group of width 1, [`crate::lockstep`], bitwise a
+//! campaign seed's under the same force but for a state-space memory; or
+//! RK4), and what is recorded of it.
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};
 use crate::explicit::Rk4;
+use crate::lockstep::{Group, Shared};
 use crate::model::Model;
-use crate::stepper::Stepper;
+use crate::simd::{flat, single};
 
 /// What a run of a model needs besides it, as borrowed row-major arrays
 /// (checked by [`Simulation::new`]).
@@ -38,14 +41,14 @@ pub struct Record {
 
 /// The stepping of a run: an implicit scheme, or RK4 with its midpoint forces.
 enum Integrator<'a> {
-    Implicit(Stepper),
+    Implicit { group: Group<1>, step: usize },
     Rk4 { stepper: Rk4, midpoint: &'a [f64] },
 }
 
 impl Integrator<'_> {
     fn step_index(&self) -> usize {
         match self {
-            Integrator::Implicit(s) => s.step_index(),
+            Integrator::Implicit { step, .. } => *step,
             Integrator::Rk4 { stepper, .. } => stepper.step_index(),
         }
     }
@@ -53,19 +56,36 @@ impl Integrator<'_> {
     /// Displacement, velocity and acceleration at the current step.
     fn states(&self) -> [&[f64]; 3] {
         match self {
-            Integrator::Implicit(s) => [s.displacement(), s.velocity(), s.acceleration()],
+            Integrator::Implicit { group: g, .. } => [
+                flat(g.displacement()),
+                flat(g.velocity()),
+                flat(g.acceleration()),
+            ],
             Integrator::Rk4 { stepper: s, .. } => {
                 [s.displacement(), s.velocity(), s.acceleration()]
             }
         }
     }
 
-    /// The step to `t_{k+1}` under the force rows of `force` (`n` each), `k` the current step.
-    fn step(&mut self, force: &[f64], n: usize) -> Result<()> {
+    /// The step to `t_{k+1}` under the force rows of `force` (`n` each), `k`
+    /// the current step. Call it inside [`crate::simd::widest`].
+    #[inline(always)]
+    fn step(&mut self, force: &[f64], n: usize, dt: f64) -> Result<()> {
         let next = self.step_index() + 1;
         let f_next = &force[next * n..(next + 1) * n];
         match self {
-            Integrator::Implicit(s) => s.step(f_next),
+            Integrator::Implicit { group, step } => {
+                let [finite] = group.step(single(f_next));
+                *step = next;
+                if finite {
+                    Ok(())
+                } else {
+                    Err(Error::Diverged {
+                        step: next,
+                        time: next as f64 * dt,
+                    })
+                }
+            }
             Integrator::Rk4 { stepper, midpoint } => {
                 stepper.step(&midpoint[(next - 1) * n..next * n], f_next)
             }
@@ -115,7 +135,12 @@ impl<'a> Simulation<'a> {
         let f0 = &inputs.force.data[..n];
         let stepper = match (model.scheme().implicit(), inputs.force_midpoint) {
             (Some(scheme), None) => {
-                Integrator::Implicit(Stepper::new(&model.system(), scheme, &x0, &v0, f0)?)
+                let shared = Shared::new(model, scheme)?;
+                let (group, [finite]) = Group::single_run(&shared, &x0, &v0, f0);
+                if !finite {
+                    return Err(Error::Diverged { step: 0, time: 0.0 });
+                }
+                Integrator::Implicit { group, step: 0 }
             }
             (None, Some(midpoint)) => {
                 let rows = n_steps - 1;
@@ -165,12 +190,18 @@ impl<'a> Simulation<'a> {
 
     /// Takes up to `max_steps` steps; returns `true` once the last force sample is reached.
     pub fn advance(&mut self, max_steps: usize) -> Result<bool> {
-        let n = self.n;
+        let (n, dt) = (self.n, self.model.dt());
         let end = (self.stepper.step_index() + max_steps).min(self.n_steps - 1);
-        while self.stepper.step_index() < end {
-            self.stepper.step(self.force, n)?;
-            self.record_current();
-        }
+        crate::simd::widest(
+            #[inline(always)]
+            || {
+                while self.stepper.step_index() < end {
+                    self.stepper.step(self.force, n, dt)?;
+                    self.record_current();
+                }
+                Ok(())
+            },
+        )?;
         Ok(self.stepper.step_index() + 1 == self.n_steps)
     }
 

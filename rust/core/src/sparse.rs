@@ -4,7 +4,7 @@
 //! mostly zeros. [`SparseLanes::add_product_across`] takes `W` vectors at
 //! once, lanes across the vectors (a lock-step seed group's states).
 
-use crate::simd::{LANES, Lanes};
+use crate::simd::{Aligned, LANES, Lanes, Width};
 
 /// The nonzero columns of a row-major `rows x cols` matrix, block of
 /// [`LANES`] rows by block: for each block, the columns with a nonzero in it,
@@ -63,7 +63,8 @@ impl SparseLanes {
         }
         for block in rows.chunks(LANES) {
             for k in 0..cols {
-                let column = Lanes(std::array::from_fn(|l| block.get(l).map_or(0.0, |r| r[k])));
+                let column =
+                    Lanes::new(std::array::from_fn(|l| block.get(l).map_or(0.0, |r| r[k])));
                 if column != Lanes::ZERO {
                     sparse.columns.push(k);
                     sparse.values.push(column);
@@ -105,7 +106,10 @@ impl SparseLanes {
     /// start at -0; round to nearest never gives -0 otherwise). Call it inside
     /// [`crate::simd::widest`].
     #[inline(always)]
-    pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>]) {
+    pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>])
+    where
+        Width<W>: Aligned,
+    {
         assert_eq!((x.len(), y.len()), (self.cols, self.rows), "product shapes");
         for (q, y) in y.chunks_mut(QUAD).enumerate() {
             let sum = |r: usize| y.get(r).copied().unwrap_or(Lanes::ZERO);
@@ -171,9 +175,9 @@ mod tests {
             .collect();
         let sparse = SparseLanes::new(&dense, cols);
         let x: Vec<Lanes<2>> = (0..cols)
-            .map(|j| Lanes([(j as f64).sin(), (j as f64).cos() * 1e3]))
+            .map(|j| Lanes::new([(j as f64).sin(), (j as f64).cos() * 1e3]))
             .collect();
-        let mut y = vec![Lanes([0.5, -2.0]); rows];
+        let mut y = vec![Lanes::new([0.5, -2.0]); rows];
         crate::simd::widest(|| sparse.add_product_across(&x, &mut y));
         for l in 0..2 {
             let lane: Vec<f64> = x.iter().map(|v| v.0[l]).collect();

@@ -3,21 +3,21 @@
 //! `z_n = A z_{n-1} + B v_n`, with `C A^(k-1) B ~ dt K_k`, in real modal form
 //! ([`ModalFit`]): each mode one real pole or one damped rotation (a complex
 //! pole pair), driven by one input DOF and read by one output DOF. Modes with
-//! the same input and output form a channel; the channels are stepped one a
-//! lane in groups of [`LANES`], in the widest SIMD the processor has, each
-//! lane summing its channel's history. A step costs about 3.5 multiply-adds a
-//! state, whatever the memory length.
+//! the same input and output form a channel.
 //!
-//! A lock-step seed group ([`crate::lockstep`]) has the same modes with lanes
-//! across its seeds instead ([`SeedStateSpace`]): a mode's coefficients are
-//! broadcast once for all the seeds' states, and the rotations are stepped a
-//! pass of several steps at a time ([`SeedRotations`]), so a lane equals the
-//! one-seed memory to round-off.
+//! A lock-step group of `W` seeds of a campaign ([`crate::lockstep`]) steps
+//! them with lanes across its seeds ([`SeedStateSpace`]): a mode's
+//! coefficients are broadcast once for all the runs' states, and the rotations
+//! are stepped a pass of several steps at a time ([`SeedRotations`]), each
+//! lane its seed's arithmetic alone, in a fixed order: bitwise the same
+//! whatever `W` and the other lanes. A single run steps the same modes with
+//! its channels across the lanes instead
+//! ([`crate::channel_state_space::StateSpaceMemory`]).
 
 use std::collections::HashMap;
 
 use crate::error::{Error, Result};
-use crate::simd::{LANES, Lanes};
+use crate::simd::{Aligned, Lanes, Width};
 
 /// A state-space fit of the memory's history on `dofs` DOFs, as its modes.
 #[derive(Debug, Clone, PartialEq)]
@@ -83,18 +83,18 @@ impl ModalFit {
 
 /// Coefficients of a mode as it is stepped, `[re, im, residue_1, residue_2]`
 /// (the rotation `[[a11, -a21], [a21, a11]]`, then the output row).
-const ROTATION: usize = 4;
+pub(crate) const ROTATION: usize = 4;
 
 /// The modes of one input and one output.
-struct Channel {
-    input: usize,
-    output: usize,
-    modes: Vec<[f64; ROTATION]>,
+pub(crate) struct Channel {
+    pub(crate) input: usize,
+    pub(crate) output: usize,
+    pub(crate) modes: Vec<[f64; ROTATION]>,
 }
 
 /// The modes of each channel (same input and output), channels in order of
 /// first appearance, then those with most modes first (a stable sort).
-fn channels(modes: &[Mode]) -> Vec<Channel> {
+pub(crate) fn channels(modes: &[Mode]) -> Vec<Channel> {
     let mut channels: Vec<Channel> = Vec::new();
     for mode in modes {
         let coefficients = [mode.re, mode.im, mode.residue[0], mode.residue[1]];
@@ -112,141 +112,6 @@ fn channels(modes: &[Mode]) -> Vec<Channel> {
     }
     channels.sort_by_key(|c| std::cmp::Reverse(c.modes.len()));
     channels
-}
-
-/// The modes stepped [`LANES`] at a time: the channels, most modes first, are
-/// dealt into groups of [`LANES`], one a lane, and a group stores its
-/// channels' modes row by row (a channel short of modes padded with zero
-/// ones, which stay zero). A row is then one vector operation per
-/// coefficient, the input is one gathered vector per group, and each lane
-/// sums its channel's history in a register while the states are updated;
-/// only the channel sums are scattered to the outputs. A step reads the
-/// coefficients once, in order.
-#[derive(Debug, Clone)]
-struct Groups {
-    /// Per group: its number of rows (the modes of its first channel).
-    rows: Vec<usize>,
-    /// Per group and row, lane-wise.
-    coefficients: Vec<[Lanes; ROTATION]>,
-    /// Per group and row, lane-wise: `[z1, z2]`.
-    state: Vec<[Lanes; 2]>,
-    /// Per lane (channel): input and output (zero on the padding lanes).
-    input: Vec<usize>,
-    output: Vec<usize>,
-    /// Number of channels (lanes past it are padding).
-    channels: usize,
-    /// Per lane: the channel's `sum c1 z1 + c2 z2` after the last push.
-    history: Vec<f64>,
-}
-
-impl Groups {
-    fn new(modes: &[Mode]) -> Self {
-        let channels = channels(modes);
-        let mut groups = Self {
-            rows: Vec::new(),
-            coefficients: Vec::new(),
-            state: Vec::new(),
-            input: Vec::new(),
-            output: Vec::new(),
-            channels: channels.len(),
-            history: Vec::new(),
-        };
-        for group in channels.chunks(LANES) {
-            let rows = group[0].modes.len();
-            groups.rows.push(rows);
-            for r in 0..rows {
-                let mut row = [Lanes::ZERO; ROTATION];
-                for (l, channel) in group.iter().enumerate() {
-                    if let Some(mode) = channel.modes.get(r) {
-                        for (k, &value) in mode.iter().enumerate() {
-                            row[k].0[l] = value;
-                        }
-                    }
-                }
-                groups.coefficients.push(row);
-                groups.state.push([Lanes::ZERO; 2]);
-            }
-            for l in 0..LANES {
-                let (input, output) = group.get(l).map_or((0, 0), |c| (c.input, c.output));
-                groups.input.push(input);
-                groups.output.push(output);
-            }
-        }
-        groups.history = vec![0.0; groups.input.len()];
-        groups
-    }
-
-    /// `z <- A z + e1 u` (`u` the inputs), and each channel's history from
-    /// the new states. Call it inside [`crate::simd::widest`].
-    #[inline(always)]
-    fn push(&mut self, v: &[f64]) {
-        let mut at = 0;
-        let lanes = self
-            .input
-            .chunks_exact(LANES)
-            .zip(self.history.chunks_exact_mut(LANES));
-        for (&rows, (input, history)) in self.rows.iter().zip(lanes) {
-            let u = Lanes(std::array::from_fn(|l| v[input[l]]));
-            let mut sum = Lanes::ZERO;
-            let states = &mut self.state[at..at + rows];
-            for (&[a11, a21, c1, c2], z) in self.coefficients[at..at + rows].iter().zip(states) {
-                let [x1, x2] = *z;
-                let (z1, z2) = (a11 * x1 - a21 * x2 + u, a21 * x1 + a11 * x2);
-                sum = sum + (c1 * z1 + c2 * z2);
-                *z = [z1, z2];
-            }
-            history.copy_from_slice(&sum.0);
-            at += rows;
-        }
-    }
-
-    fn add_history(&self, out: &mut [f64]) {
-        let lanes = self.history.iter().zip(&self.output).take(self.channels);
-        for (&h, &i) in lanes {
-            out[i] += h;
-        }
-    }
-}
-
-/// The state-space memory of one run.
-#[derive(Debug, Clone)]
-pub struct StateSpaceMemory {
-    modes: Groups,
-    count: usize,
-}
-
-impl StateSpaceMemory {
-    /// From `fit` (the kernel's current-step term `dt K_0 / 2` is the
-    /// stepper's), starting from `v0`.
-    pub fn new(fit: &ModalFit, v0: &[f64]) -> Self {
-        let mut memory = Self {
-            modes: Groups::new(fit.modes()),
-            count: fit.modes().len(),
-        };
-        // v_0 is the integral's lower end: the trapezoid's half weight, always.
-        let half: Vec<f64> = v0.iter().map(|v| 0.5 * v).collect();
-        memory.push(&half);
-        memory
-    }
-
-    /// Number of modes.
-    pub fn mode_count(&self) -> usize {
-        self.count
-    }
-
-    /// `z <- A z + B v`.
-    pub fn push(&mut self, v: &[f64]) {
-        crate::simd::widest(
-            #[inline(always)]
-            || self.modes.push(v),
-        );
-    }
-
-    /// `out = C z`.
-    pub fn history(&mut self, out: &mut [f64]) {
-        out.fill(0.0);
-        self.modes.add_history(out);
-    }
 }
 
 /// Steps between two passes over a group's damped rotations ([`SeedRotations`]).
@@ -271,11 +136,12 @@ const OUTPUTS: usize = SECOND_ROWS + PASS - 1;
 /// Channels with bitwise the same modes (an entry of identical modules, next
 /// to each other in the channels' order) share one copy of the coefficients,
 /// which the later ones then read from the L1 cache.
-/// The same algebra as the one-seed [`Groups`], to round-off (fused
-/// multiply-adds, another order); each lane its seed's arithmetic alone, in a
-/// fixed order.
+/// Each lane its seed's arithmetic alone, in a fixed order.
 #[derive(Debug, Clone)]
-struct SeedRotations<const W: usize> {
+struct SeedRotations<const W: usize>
+where
+    Width<W>: Aligned,
+{
     channels: Vec<SeedChannel>,
     /// Per channel: `M_1 .. M_{PASS-1}`.
     markov: Vec<[f64; PASS - 1]>,
@@ -308,7 +174,10 @@ fn turn([a11, a21]: [f64; 2], [x1, x2]: [f64; 2]) -> [f64; 2] {
     [a11 * x1 - a21 * x2, a21 * x1 + a11 * x2]
 }
 
-impl<const W: usize> SeedRotations<W> {
+impl<const W: usize> SeedRotations<W>
+where
+    Width<W>: Aligned,
+{
     fn new(modes: &[Mode]) -> Self {
         let channels = channels(modes);
         let mut coefficients = Vec::new();
@@ -447,7 +316,9 @@ fn rotation_pass<const W: usize>(
     z: &mut [Lanes<W>; 2],
     u: &[Lanes<W>; PASS],
     sums: &mut [Lanes<W>; PASS],
-) {
+) where
+    Width<W>: Aligned,
+{
     // SAFETY: a read of a valid `f64`. Read one by one, the coefficients are
     // broadcast; loaded together, LLVM pairs neighbours across the two
     // states' lanes in shuffles.
@@ -471,22 +342,34 @@ fn rotation_pass<const W: usize>(
     }
 }
 
-/// The state-space memory of a lock-step group of `W` seeds, a seed a lane,
-/// from rest: lane `l` is a [`StateSpaceMemory`] of seed `l`, to round-off.
+/// The state-space memory of a lock-step group of `W` seeds, a seed a lane.
 #[derive(Debug, Clone)]
-pub(crate) struct SeedStateSpace<const W: usize> {
+pub(crate) struct SeedStateSpace<const W: usize>
+where
+    Width<W>: Aligned,
+{
     rotations: SeedRotations<W>,
 }
 
-impl<const W: usize> SeedStateSpace<W> {
-    /// From `fit`, at rest.
-    pub(crate) fn new(fit: &ModalFit) -> Self {
+impl<const W: usize> SeedStateSpace<W>
+where
+    Width<W>: Aligned,
+{
+    /// From `fit` (the kernel's current-step term `dt K_0 / 2` is the
+    /// stepper's), its first input `first` (half the initial velocities: the
+    /// trapezoid's weight at the integral's lower end).
+    pub(crate) fn new(fit: &ModalFit, first: &[Lanes<W>]) -> Self {
         let mut memory = Self {
             rotations: SeedRotations::new(fit.modes()),
         };
-        // As `StateSpaceMemory::new` from rest: half of v_0 = 0.
-        crate::simd::widest(|| memory.push(&vec![Lanes::ZERO; fit.dofs()]));
+        crate::simd::widest(|| memory.push(first));
         memory
+    }
+
+    /// Number of modes.
+    #[cfg(test)]
+    fn mode_count(&self) -> usize {
+        self.rotations.channels.iter().map(|c| c.count).sum()
     }
 
     /// `z <- A z + B v`. Call it inside [`crate::simd::widest`].
@@ -584,65 +467,86 @@ mod tests {
         }
     }
 
-    /// The one-seed memory of `modes` on `n` DOFs against the dense reference.
+    /// Seed `s`'s velocity on DOF `j` at `step`.
+    fn velocity(step: usize, j: usize, s: usize) -> f64 {
+        (0.7 * step as f64 + j as f64 + 0.3 * s as f64).sin()
+    }
+
+    /// The memory of `modes` on `n` DOFs for the seeds `0..W`, a seed a lane,
+    /// its histories after each of `steps` pushes; stepped in the widest
+    /// vector extension (hardware FMA) and checked bitwise the same stepped
+    /// without it (libm's `fma`).
+    fn histories<const W: usize>(n: usize, modes: &[Mode], steps: usize) -> Vec<Vec<Lanes<W>>>
+    where
+        Width<W>: Aligned,
+    {
+        let fit = ModalFit::new(n, modes.to_vec()).unwrap();
+        let mut memory = SeedStateSpace::<W>::new(&fit, &vec![Lanes::ZERO; n]);
+        assert_eq!(memory.mode_count(), modes.len());
+        let mut baseline = memory.clone();
+        (0..steps)
+            .map(|step| {
+                let v: Vec<Lanes<W>> = (0..n)
+                    .map(|j| Lanes::new(std::array::from_fn(|s| velocity(step, j, s))))
+                    .collect();
+                let mut got = vec![Lanes::ZERO; n];
+                crate::simd::widest(
+                    #[inline(always)]
+                    || {
+                        memory.push(&v);
+                        memory.history(&mut got);
+                    },
+                );
+                let mut plain = vec![Lanes::ZERO; n];
+                baseline.push(&v);
+                baseline.history(&mut plain);
+                assert_eq!(got, plain, "step {step}: the widest path and the baseline");
+                got
+            })
+            .collect()
+    }
+
+    /// The memory of `modes` on `n` DOFs for a lock-step group of 8 seeds,
+    /// each lane with its own velocities, against the dense reference after
+    /// every push (every phase of the rotations' pass); and each seed's
+    /// histories bitwise the same in groups of 1, 2 and 4.
     fn check(n: usize, modes: &[Mode]) {
         let fit = ModalFit::new(n, modes.to_vec()).unwrap();
         let dense = Dense::new(&fit);
-        let mut memory = StateSpaceMemory::new(&fit, &vec![0.0; n]);
-        assert_eq!(memory.mode_count(), modes.len());
-        let mut z = vec![0.0; dense.q];
-        for step in 0..60 {
-            let v: Vec<f64> = (0..n)
-                .map(|j| (0.7 * step as f64 + j as f64).sin())
-                .collect();
-            memory.push(&v);
-            z = dense.step(&z, &v);
-            let mut got = vec![0.0; n];
-            memory.history(&mut got);
-            let m: Vec<f64> = z.iter().map(|z| z.abs()).collect();
-            dense.assert_output(&got, &z, &m, 1e-14, &format!("step {step}"));
-        }
-    }
-
-    /// As [`check`], for a lock-step group of 8 seeds, each lane with its own
-    /// velocities, checked after every push (every phase of the rotations' pass);
-    /// and the group stepped in the widest vector extension (hardware FMA) is
-    /// bitwise the group stepped without it (libm's `fma`).
-    fn check_seeds(n: usize, modes: &[Mode]) {
-        let fit = ModalFit::new(n, modes.to_vec()).unwrap();
-        let dense = Dense::new(&fit);
-        let mut memory = SeedStateSpace::<8>::new(&fit);
-        let mut baseline = memory.clone();
+        let steps = 61;
+        let eight = histories::<8>(n, modes, steps);
         let mut z = vec![vec![0.0; dense.q]; 8];
         let mut m = z.clone();
-        for step in 0..61 {
-            let v: Vec<Lanes<8>> = (0..n)
-                .map(|j| {
-                    Lanes(std::array::from_fn(|s| {
-                        (0.7 * step as f64 + j as f64 + 0.3 * s as f64).sin()
-                    }))
-                })
-                .collect();
-            let mut got = vec![Lanes::ZERO; n];
-            crate::simd::widest(
-                #[inline(always)]
-                || {
-                    memory.push(&v);
-                    memory.history(&mut got);
-                },
-            );
-            let mut plain = vec![Lanes::ZERO; n];
-            baseline.push(&v);
-            baseline.history(&mut plain);
-            assert_eq!(got, plain, "step {step}: the widest path and the baseline");
+        for (step, got) in eight.iter().enumerate() {
             for (s, (z, m)) in z.iter_mut().zip(&mut m).enumerate() {
-                let lane: Vec<f64> = v.iter().map(|v| v.0[s]).collect();
+                let lane: Vec<f64> = (0..n).map(|j| velocity(step, j, s)).collect();
                 *z = dense.step(z, &lane);
                 *m = dense.magnitude(m, &lane);
                 let got: Vec<f64> = got.iter().map(|g| g.0[s]).collect();
                 dense.assert_output(&got, z, m, 1e-14, &format!("step {step} seed {s}"));
             }
         }
+        let lanes = |histories: Vec<Vec<Vec<f64>>>| {
+            for (step, (narrow, wide)) in histories.iter().zip(&eight).enumerate() {
+                for (j, (narrow, wide)) in narrow.iter().zip(wide).enumerate() {
+                    assert_eq!(narrow[..], wide.0[..narrow.len()], "step {step} DOF {j}");
+                }
+            }
+        };
+        lanes(plain(histories::<1>(n, modes, steps)));
+        lanes(plain(histories::<2>(n, modes, steps)));
+        lanes(plain(histories::<4>(n, modes, steps)));
+    }
+
+    /// Histories as plain vectors, lane by lane.
+    fn plain<const W: usize>(histories: Vec<Vec<Lanes<W>>>) -> Vec<Vec<Vec<f64>>>
+    where
+        Width<W>: Aligned,
+    {
+        histories
+            .into_iter()
+            .map(|step| step.into_iter().map(|l| l.0.to_vec()).collect())
+            .collect()
     }
 
     #[test]
@@ -664,7 +568,6 @@ mod tests {
             }
         }
         check(n, &modes);
-        check_seeds(n, &modes);
     }
 
     #[test]
@@ -698,7 +601,7 @@ mod tests {
         for step in 0..29 {
             let v: Vec<Lanes<8>> = (0..3)
                 .map(|j| {
-                    Lanes(std::array::from_fn(|s| {
+                    Lanes::new(std::array::from_fn(|s| {
                         (0.9 * step as f64 + j as f64 + s as f64).cos()
                     }))
                 })
@@ -717,7 +620,6 @@ mod tests {
     #[test]
     fn a_single_channel_of_one_real_mode() {
         check(1, &[mode(0.9, 0.0, [1.5, 0.0], 0, 0)]);
-        check_seeds(1, &[mode(0.9, 0.0, [1.5, 0.0], 0, 0)]);
     }
 
     #[test]
@@ -740,7 +642,6 @@ mod tests {
         }
         modes.reverse();
         check(n, &modes);
-        check_seeds(n, &modes);
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! the same in every lane and every vector extension.
 
 use crate::campaign::Harmonics;
-use crate::simd::Lanes;
+use crate::simd::{Aligned, Lanes, Width};
 
 /// Steps evaluated together.
 const AHEAD: usize = 4;
@@ -24,7 +24,10 @@ const DOFS: usize = 3;
 /// [`Phasors::EXACT_EVERY`] steps, so the rotations' round-off (about 1e-16
 /// each) stays below ~1e-13. Costs 4 multiply-adds per component per step
 /// instead of a `sin_cos`.
-struct Phasors<const W: usize> {
+struct Phasors<const W: usize>
+where
+    Width<W>: Aligned,
+{
     omega: Vec<Lanes<W>>,
     dt: f64,
     step: usize,
@@ -37,7 +40,10 @@ struct Phasors<const W: usize> {
 }
 
 /// `(sin, cos)` of `w * t` lane by lane.
-fn sin_cos<const W: usize>(w: Lanes<W>, t: f64) -> (Lanes<W>, Lanes<W>) {
+fn sin_cos<const W: usize>(w: Lanes<W>, t: f64) -> (Lanes<W>, Lanes<W>)
+where
+    Width<W>: Aligned,
+{
     let (mut sin, mut cos) = (Lanes::ZERO, Lanes::ZERO);
     for l in 0..W {
         (sin.0[l], cos.0[l]) = (w.0[l] * t).sin_cos();
@@ -45,12 +51,18 @@ fn sin_cos<const W: usize>(w: Lanes<W>, t: f64) -> (Lanes<W>, Lanes<W>) {
     (sin, cos)
 }
 
-impl<const W: usize> Phasors<W> {
+impl<const W: usize> Phasors<W>
+where
+    Width<W>: Aligned,
+{
     const EXACT_EVERY: usize = 256;
 
     fn new(omega: Vec<Lanes<W>>, dt: f64) -> Self {
         let (turn_sin, turn_cos): (Vec<_>, _) = omega.iter().map(|&w| sin_cos(w, dt)).unzip();
-        let turn_minus_sin = turn_sin.iter().map(|s| Lanes(s.0.map(|s| -s))).collect();
+        let turn_minus_sin = turn_sin
+            .iter()
+            .map(|s| Lanes::new(s.0.map(|s| -s)))
+            .collect();
         Self {
             dt,
             step: 0,
@@ -117,7 +129,10 @@ impl<const W: usize> Phasors<W> {
 }
 
 /// The force of a group's harmonics at the steps `first..first + AHEAD`.
-pub(crate) struct SeedWaves<const W: usize> {
+pub(crate) struct SeedWaves<const W: usize>
+where
+    Width<W>: Aligned,
+{
     n: usize,
     /// DOF by DOF, component by component, the real part then minus the
     /// imaginary part: `[(i n_c + j) 2 + part]`.
@@ -131,7 +146,10 @@ pub(crate) struct SeedWaves<const W: usize> {
     first: Option<usize>,
 }
 
-impl<const W: usize> SeedWaves<W> {
+impl<const W: usize> SeedWaves<W>
+where
+    Width<W>: Aligned,
+{
     /// For `seeds` (at most `W`, one a lane) on a system of `n` DOF stepped at
     /// `dt` (s). Lanes past the seeds, and the components past a seed's own
     /// (up to the most any seed has), have zero frequency and amplitude: they
@@ -245,7 +263,9 @@ fn add_component<const W: usize>(
     j: usize,
     cos: &[Lanes<W>; AHEAD],
     sin: &[Lanes<W>; AHEAD],
-) {
+) where
+    Width<W>: Aligned,
+{
     let (re, minus_im) = (parts[2 * j], parts[2 * j + 1]);
     for k in 0..AHEAD {
         sums[k] = re.mul_add(cos[k], minus_im.mul_add(sin[k], sums[k]));

@@ -1,4 +1,4 @@
-//! One implicit step of the Cummins equation
+//! The factorised iteration of an implicit step of the Cummins equation
 //! `M a + int_0^t K(t - tau) v(tau) dtau + B v + C x = F`.
 //!
 //! With the memory force's current-step term `dt K_0 v_{n+1} / 2` folded into
@@ -16,7 +16,7 @@
 //! triangular solves on a 30-DOF system cost more than the whole product).
 //! Newmark's method (`alpha_m = alpha_f = 0`) takes it in predictor form,
 //! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | B_e] [x~; v~]`, `n x 3n`
-//! (see `Update`). Nothing is allocated per step.
+//! (see `Update`). The lock-step groups ([`crate::lockstep`]) step with it.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{Llt, PartialPivLu, Solve};
@@ -24,7 +24,6 @@ use faer::{Accum, Mat, MatRef, Par, Side};
 
 use crate::error::{Error, Result};
 use crate::matvec::LaneMatrix;
-use crate::memory::{Memory, MemoryConvolution, StateSpaceMemory};
 use crate::model::Radiation;
 use crate::scheme::Implicit;
 
@@ -53,51 +52,6 @@ impl System<'_> {
             square(&kernel.data()[..n * n], n) * faer::Scale(self.dt) * faer::Scale(0.5)
         })
     }
-
-    /// The memory of a run starting at velocity `v0`, if there is a kernel.
-    pub(crate) fn memory(&self, v0: &[f64]) -> Option<Memory> {
-        let (n, dt) = (self.n, self.dt);
-        match self.radiation {
-            Radiation::None => None,
-            Radiation::Convolution { kernel, evaluation } => {
-                let lags = kernel.lags();
-                Some(Memory::Convolution(MemoryConvolution::with_evaluation(
-                    kernel.data(),
-                    lags,
-                    n,
-                    dt,
-                    v0,
-                    evaluation.plan(lags),
-                )))
-            }
-            Radiation::StateSpace { fit, .. } => {
-                Some(Memory::StateSpace(StateSpaceMemory::new(fit, v0)))
-            }
-        }
-    }
-}
-
-/// The evolving state and the factorised iteration of one run.
-pub(crate) struct Stepper {
-    n: usize,
-    dt: f64,
-    scheme: Implicit,
-    /// `[x; v; a]`: displacement, velocity and acceleration at the current step.
-    state: Vec<f64>,
-    /// The gain's input: the next step's force terms, then [`Update::gain_input`].
-    input: Vec<f64>,
-    /// `a_{n+1} = gain input` ([`Iteration::gain`]).
-    gain: LaneMatrix,
-    update: Update,
-    memory: Option<Memory>,
-    /// `dt K_0 / 2`, needed to form `R_{n+1}` when `alpha_f != 0`.
-    k0_half: Option<LaneMatrix>,
-    /// Memory force `R_n` and external force `F_n` at the current step.
-    memory_force: Vec<f64>,
-    force: Vec<f64>,
-    history: Vec<f64>,
-    acceleration: Vec<f64>,
-    step: usize,
 }
 
 /// The row-major `n x n` matrix `data`.
@@ -106,7 +60,7 @@ pub(crate) fn square(data: &[f64], n: usize) -> Mat<f64> {
 }
 
 /// The matrices of the implicit step, which depend on the system and the
-/// scheme's coefficients only: shared by a run ([`Stepper`]) and by the seed groups of a
+/// scheme's coefficients only: shared by the lock-step groups of a run or a
 /// campaign ([`crate::lockstep`]).
 pub(crate) struct Iteration {
     /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`, or in predictor form
@@ -222,110 +176,6 @@ impl Iteration {
         matmul(a0.as_mut(), Accum::Add, &self.stiffness, x, -1.0, Par::Seq);
         let a0 = self.mass.solve(&a0);
         (0..n).map(|i| a0[(i, 0)]).collect()
-    }
-}
-
-impl Stepper {
-    /// Starts a run at `x0`, `v0` under the force `f0` at t = 0; the initial
-    /// acceleration solves `M a_0 = f0 - B v0 - C x0` (the memory force is zero at t = 0).
-    pub(crate) fn new(
-        system: &System<'_>,
-        scheme: Implicit,
-        x0: &[f64],
-        v0: &[f64],
-        f0: &[f64],
-    ) -> Result<Self> {
-        let (n, dt) = (system.n, system.dt);
-        let iteration = Iteration::new(system, scheme)?;
-        let memory = system.memory(v0);
-        let mut state = x0.to_vec();
-        state.extend_from_slice(v0);
-        state.extend(iteration.initial_acceleration(x0, v0, f0));
-        if !state.iter().all(|s| s.is_finite()) {
-            return Err(Error::Diverged { step: 0, time: 0.0 });
-        }
-        Ok(Self {
-            n,
-            dt,
-            scheme,
-            state,
-            input: vec![0.0; iteration.gain.cols()],
-            gain: iteration.gain,
-            update: iteration.update,
-            memory,
-            k0_half: iteration.k0_half,
-            memory_force: vec![0.0; n],
-            force: f0.to_vec(),
-            history: vec![0.0; n],
-            acceleration: vec![0.0; n],
-            step: 0,
-        })
-    }
-
-    /// Number of steps taken.
-    pub fn step_index(&self) -> usize {
-        self.step
-    }
-
-    /// Displacement at the current step.
-    pub fn displacement(&self) -> &[f64] {
-        &self.state[..self.n]
-    }
-
-    /// Velocity at the current step.
-    pub fn velocity(&self) -> &[f64] {
-        &self.state[self.n..2 * self.n]
-    }
-
-    /// Acceleration at the current step.
-    pub fn acceleration(&self) -> &[f64] {
-        &self.state[2 * self.n..]
-    }
-
-    /// Advances one step to `t + dt` under the external force `f_next` at `t + dt`.
-    pub fn step(&mut self, f_next: &[f64]) -> Result<()> {
-        let n = self.n;
-        let alpha_f = self.scheme.alpha_f;
-        let keep = 1.0 - alpha_f;
-        match &mut self.memory {
-            Some(memory) => memory.history(&mut self.history),
-            None => self.history.fill(0.0),
-        }
-        let dt = self.dt;
-        let finite = crate::simd::widest(
-            #[inline(always)]
-            || {
-                let (f_next, history) = (&f_next[..n], &self.history[..n]);
-                let (force, memory_force) = (&self.force[..n], &self.memory_force[..n]);
-                for (i, f) in self.input[..n].iter_mut().enumerate() {
-                    *f = keep * (f_next[i] - history[i]) + alpha_f * (force[i] - memory_force[i]);
-                }
-                self.update.gain_input(&self.state, &mut self.input);
-                self.gain.apply(&self.input, &mut self.acceleration);
-                self.update
-                    .advance(&mut self.state, &self.input, &self.acceleration);
-                self.state.iter().fold(true, |ok, s| ok & s.is_finite())
-            },
-        );
-        self.step += 1;
-        if !finite {
-            return Err(Error::Diverged {
-                step: self.step,
-                time: self.step as f64 * dt,
-            });
-        }
-        if let Some(k0_half) = &self.k0_half {
-            // R_{n+1} = dt K_0 v_{n+1} / 2 + history
-            k0_half.apply(&self.state[n..2 * n], &mut self.memory_force);
-            for (r, h) in self.memory_force.iter_mut().zip(&self.history) {
-                *r += h;
-            }
-        }
-        if let Some(memory) = &mut self.memory {
-            memory.push(&self.state[n..2 * n]);
-        }
-        self.force.copy_from_slice(f_next);
-        Ok(())
     }
 }
 

@@ -1,0 +1,134 @@
+//! The radiation memory of a lock-step group of `W` runs ([`crate::lockstep`]),
+//! a run a lane: the exact convolution of the kernel or its state-space fit,
+//! from each run's initial velocity. Lane `l` is the memory of run `l` alone,
+//! bitwise, whatever `W` and the other lanes; a single run's state-space
+//! memory has its channels across the lanes instead
+//! ([`GroupMemory::for_single_run`]).
+
+use crate::channel_state_space::StateSpaceMemory;
+use crate::memory::MemoryConvolution;
+use crate::model::Radiation;
+use crate::simd::{Aligned, Lanes, Width, flat, flat_mut, single};
+use crate::state_space::SeedStateSpace;
+
+/// The memory of a group's runs (made once per group, so the variants' sizes
+/// do not matter).
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum GroupMemory<const W: usize>
+where
+    Width<W>: Aligned,
+{
+    /// The convolution of every run, run by run (`[s n + i]`: a convolution's
+    /// columns, each its own arithmetic), with the group's velocities and
+    /// histories gathered that way.
+    Convolution {
+        memory: MemoryConvolution,
+        velocity: Vec<f64>,
+        history: Vec<f64>,
+    },
+    StateSpace(SeedStateSpace<W>),
+    /// A single run's state-space memory (`W = 1`), channels across the lanes.
+    SingleRunStateSpace(StateSpaceMemory),
+}
+
+impl GroupMemory<1> {
+    /// The memory of a single run ([`crate::Simulation`]) from the velocity
+    /// `v0`: as [`GroupMemory::new`] but for a state-space fit, stepped with
+    /// its channels across the lanes ([`StateSpaceMemory`]).
+    pub(crate) fn for_single_run(
+        radiation: &Radiation,
+        n: usize,
+        dt: f64,
+        v0: &[f64],
+    ) -> Option<Self> {
+        match radiation {
+            Radiation::StateSpace { fit, .. } => Some(GroupMemory::SingleRunStateSpace(
+                StateSpaceMemory::new(fit, v0),
+            )),
+            _ => Self::new(radiation, n, dt, single(v0)),
+        }
+    }
+}
+
+impl<const W: usize> GroupMemory<W>
+where
+    Width<W>: Aligned,
+{
+    /// The memory of `radiation` on `n` DOFs stepped at `dt` (s) for runs
+    /// starting at the velocities `v0` (a run a lane); `None` without one.
+    pub(crate) fn new(radiation: &Radiation, n: usize, dt: f64, v0: &[Lanes<W>]) -> Option<Self> {
+        match radiation {
+            Radiation::None => None,
+            Radiation::StateSpace { fit, .. } => {
+                // v_0 is the integral's lower end: the trapezoid's half weight.
+                let half: Vec<Lanes<W>> = v0.iter().map(|&v| v * Lanes::splat(0.5)).collect();
+                Some(GroupMemory::StateSpace(SeedStateSpace::new(fit, &half)))
+            }
+            Radiation::Convolution { kernel, evaluation } => {
+                let lags = kernel.lags();
+                let mut velocity = vec![0.0; W * n];
+                gather(v0, &mut velocity);
+                Some(GroupMemory::Convolution {
+                    memory: MemoryConvolution::for_seeds(
+                        kernel.data(),
+                        lags,
+                        n,
+                        dt,
+                        &velocity,
+                        evaluation.plan(lags),
+                    ),
+                    velocity,
+                    history: vec![0.0; W * n],
+                })
+            }
+        }
+    }
+
+    /// `out` = the history part of the memory force at the next step.
+    #[inline(always)]
+    pub(crate) fn history(&mut self, out: &mut [Lanes<W>]) {
+        match self {
+            GroupMemory::Convolution {
+                memory, history, ..
+            } => {
+                memory.history(history);
+                let n = out.len();
+                for (i, out) in out.iter_mut().enumerate() {
+                    *out = Lanes::new(std::array::from_fn(|s| history[s * n + i]));
+                }
+            }
+            GroupMemory::StateSpace(memory) => memory.history(out),
+            GroupMemory::SingleRunStateSpace(memory) => memory.history(flat_mut(out)),
+        }
+    }
+
+    /// Records the velocities of the step just taken.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, v: &[Lanes<W>]) {
+        match self {
+            GroupMemory::Convolution {
+                memory, velocity, ..
+            } => {
+                gather(v, velocity);
+                memory.push(velocity);
+            }
+            GroupMemory::StateSpace(memory) => memory.push(v),
+            GroupMemory::SingleRunStateSpace(memory) => memory.push(flat(v)),
+        }
+    }
+}
+
+/// `v` (a run a lane) run by run into `out` (`[s n + i]`).
+#[inline(always)]
+fn gather<const W: usize>(v: &[Lanes<W>], out: &mut [f64])
+where
+    Width<W>: Aligned,
+{
+    let n = v.len();
+    for (i, v) in v.iter().enumerate() {
+        for (s, &value) in v.0.iter().enumerate() {
+            out[s * n + i] = value;
+        }
+    }
+}
