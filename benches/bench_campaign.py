@@ -20,8 +20,10 @@ printed in seeds per minute on this machine:
   5-12% of its peak, not passive, and its fit departs from it;
 each single seed on one thread and batched (``--seeds`` seeds on all cores;
 the engine steps seeds in lock-step groups of 8 on one thread, so 16 seeds
-give each of 2 cores a group, and a single seed is a group padded with 7
-inert seeds, at the cost of the 8);
+give each of 2 cores a group, and the seeds past the last 8 in one group of
+the narrowest width of 1, 2, 4 or 8 that holds them: a single seed is a group
+of width 1), and the fast exact and state-space variants also on
+``--few-seeds`` seeds on one thread (3: one group of width 4);
 and the fast exact campaign of the paper's case with its impact, whose seeds
 give both cases (waves, waves+impact) from one run by superposition.
 
@@ -137,6 +139,12 @@ def main() -> None:
     parser.add_argument(
         "--seeds", type=int, default=16, help="seeds in the batched runs (groups of 8 a thread)"
     )
+    parser.add_argument(
+        "--few-seeds",
+        type=int,
+        default=3,
+        help="seeds of the one-thread rows of a narrow group (fast exact, state-space)",
+    )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument(
         "--memory", type=float, default=60.0, help="radiation memory (s); the issue's case: 60"
@@ -170,20 +178,22 @@ def main() -> None:
     rows = []
     per_step = reference_rate(paper_case(args.memory), args.reference_measure)
     rows.append(("numpy reference, 1 seed, 1 core", per_step))
-    variants: list[tuple[str, Scenario, int | None]] = [
-        ("Rust direct", scenario, 1),
-        ("Rust blocked (32 steps)", scenario, 32),
-        ("Rust fast exact (FFT far lags)", scenario, None),
+    alone, few, batched = (1, 1), (args.few_seeds, 1), (args.seeds, cores)
+    variants: list[tuple[str, Scenario, int | None, tuple[tuple[int, int], ...]]] = [
+        ("Rust direct", scenario, 1, (alone, batched)),
+        ("Rust blocked (32 steps)", scenario, 32, (alone, batched)),
+        ("Rust fast exact (FFT far lags)", scenario, None, (alone, few, batched)),
     ]
     fits = []
     for memory in args.state_space_memory:
         fitted = paper_case(memory).with_keys(solver={"radiation": "state-space"})
         fit = ScenarioModel.of(fitted).fit
         assert fit is not None
-        variants.append((f"Rust state-space ({memory:g} s, {fit.states} states)", fitted, None))
+        label = f"Rust state-space ({memory:g} s, {fit.states} states)"
+        variants.append((label, fitted, None, (alone, few, batched)))
         fits.append((memory, fit))
-    for label, case, block in variants:
-        for seeds, threads in ((1, 1), (args.seeds, cores)):
+    for label, case, block, runs in variants:
+        for seeds, threads in runs:
             rate = campaign_rate(case, args.measure, seeds, threads, args.repeats, block)
             rows.append((f"{label}, {seeds} seed(s), {threads} thread(s)", rate))
     both = paper_case(args.memory, impacts=True)

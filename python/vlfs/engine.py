@@ -313,8 +313,9 @@ class Model:
 
         Each seed's force is its waves (ramped as the schedule says) evaluated inside
         the stepper; the seeds are stepped in lock-step groups of 8 on each of
-        ``threads`` Rust threads, a seed a SIMD lane, each seed's result bitwise the same
-        whatever its group, the batch or the threads. Ctrl-C cancels the campaign.
+        ``threads`` Rust threads (the rest in one group of 1, 2, 4 or 8), a seed a SIMD
+        lane, each seed's result bitwise the same whatever its group, the batch or the
+        threads. Ctrl-C cancels the campaign.
 
         Parameters
         ----------

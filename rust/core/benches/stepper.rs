@@ -13,7 +13,7 @@
 //! * `campaign/state_space_step`, `campaign/convolution_step`: one step of a
 //!   lock-step group of 8 campaign seeds on one thread (`run_seeds`), per
 //!   seed, and `campaign/*_single` of one seed alone (`run_seed`, a group
-//!   padded with inert seeds), on the paper's shape: five identical 6-DOF
+//!   of width 1), on the paper's shape: five identical 6-DOF
 //!   modules chained by springs, 24 connector outputs of 6 DOF each, 50 wave
 //!   components, and either 705 two-state modes (per module 10 kernel entries
 //!   of 6 to 32 modes, like the paper's fit) or the convolution of 1201 lags;

@@ -1,6 +1,6 @@
 //! Seed campaigns of a model: the seeds' waves and the schedule they share as
 //! Python objects, and `Model.run_seeds`, which steps the seeds on Rust threads
-//! in lock-step groups of 8 a thread (`vlfs_core::campaign`), the GIL
+//! in lock-step groups of up to 8 a thread (`vlfs_core::campaign`), the GIL
 //! released while they run; Ctrl-C cancels them, `progress` hears of each
 //! finished seed.
 
