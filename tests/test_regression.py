@@ -4,7 +4,10 @@
 loads and motions of ``examples/paper.toml`` (0 and 75 deg, waves and waves +
 impact), of the same with generalized-alpha and with the state-space fit, of
 two campaigns, and of the test scenarios, as computed before the scenario and
-engine models were typed (``make_golden.py`` beside it says how). Each output
+engine models were typed (``make_golden.py`` beside it says how), but for the
+state-space single runs (the run and a campaign's impact response), which have
+since become a campaign seed's arithmetic (``update_state_space_run.py``:
+round-off, 1.1e-9 of scale at most; the seeds' own statistics unchanged). Each output
 must match to 1e-12 of its largest magnitude over the whole array (so a load
 that is round-off at one heading is held to the scale it has at the other).
 """

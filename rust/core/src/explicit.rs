@@ -132,7 +132,7 @@ impl Rk4 {
         let mut restoring = Mat::zeros(n, 2 * n);
         restoring.subcols_mut(0, n).copy_from(&stiffness);
         restoring.subcols_mut(n, n).copy_from(&damping);
-        let memory = GroupMemory::for_single_run(system.radiation, n, dt, v0);
+        let memory = GroupMemory::new(system.radiation, n, dt, single(v0));
         let k0_half = system.k0_half().map(|k| LaneMatrix::new(k.as_ref()));
         let mut state = x0.to_vec();
         state.extend_from_slice(v0);

@@ -1,14 +1,12 @@
 //! The radiation memory of a lock-step group of `W` runs ([`crate::lockstep`]),
 //! a run a lane: the exact convolution of the kernel or its state-space fit,
 //! from each run's initial velocity. Lane `l` is the memory of run `l` alone,
-//! bitwise, whatever `W` and the other lanes; a single run's state-space
-//! memory has its channels across the lanes instead
-//! ([`GroupMemory::for_single_run`]).
+//! bitwise, whatever `W` and the other lanes: a single run (`W = 1`) is
+//! bitwise a campaign's seed.
 
-use crate::channel_state_space::StateSpaceMemory;
 use crate::memory::MemoryConvolution;
 use crate::model::Radiation;
-use crate::simd::{Aligned, Lanes, Width, flat, flat_mut, single};
+use crate::simd::{Aligned, Lanes, Width};
 use crate::state_space::SeedStateSpace;
 
 /// The memory of a group's runs (made once per group, so the variants' sizes
@@ -28,27 +26,6 @@ where
         history: Vec<f64>,
     },
     StateSpace(SeedStateSpace<W>),
-    /// A single run's state-space memory (`W = 1`), channels across the lanes.
-    SingleRunStateSpace(StateSpaceMemory),
-}
-
-impl GroupMemory<1> {
-    /// The memory of a single run ([`crate::Simulation`]) from the velocity
-    /// `v0`: as [`GroupMemory::new`] but for a state-space fit, stepped with
-    /// its channels across the lanes ([`StateSpaceMemory`]).
-    pub(crate) fn for_single_run(
-        radiation: &Radiation,
-        n: usize,
-        dt: f64,
-        v0: &[f64],
-    ) -> Option<Self> {
-        match radiation {
-            Radiation::StateSpace { fit, .. } => Some(GroupMemory::SingleRunStateSpace(
-                StateSpaceMemory::new(fit, v0),
-            )),
-            _ => Self::new(radiation, n, dt, single(v0)),
-        }
-    }
 }
 
 impl<const W: usize> GroupMemory<W>
@@ -95,11 +72,12 @@ where
                 memory.history(history);
                 let n = out.len();
                 for (i, out) in out.iter_mut().enumerate() {
-                    *out = Lanes::new(std::array::from_fn(|s| history[s * n + i]));
+                    for (s, lane) in out.0.iter_mut().enumerate() {
+                        *lane = history[s * n + i];
+                    }
                 }
             }
             GroupMemory::StateSpace(memory) => memory.history(out),
-            GroupMemory::SingleRunStateSpace(memory) => memory.history(flat_mut(out)),
         }
     }
 
@@ -114,7 +92,6 @@ where
                 memory.push(velocity);
             }
             GroupMemory::StateSpace(memory) => memory.push(v),
-            GroupMemory::SingleRunStateSpace(memory) => memory.push(flat(v)),
         }
     }
 }

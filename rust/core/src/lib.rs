@@ -20,15 +20,13 @@
 //! one matrix-vector product. Runs are stepped in lock-step groups, SIMD
 //! lanes across them: a seed campaign's seeds up to eight at a time
 //! ([`campaign`]), a single run as a group of one, with the same code and so
-//! bitwise the same results (but for a state-space memory, whose channels a
-//! single run steps across the lanes instead, the same to round-off).
+//! bitwise the same results.
 //!
 //! This crate knows nothing of Python; `vlfs-py` binds it.
 
 pub mod array;
 mod blocked;
 pub mod campaign;
-mod channel_state_space;
 pub mod error;
 pub mod explicit;
 mod group_memory;

@@ -46,9 +46,8 @@ impl<'m> Shared<'m> {
 }
 
 impl Group<1> {
-    /// A single run ([`crate::Simulation`]) from `x0`, `v0` under `f0`, as
-    /// [`Group::new`] with the memory [`GroupMemory::for_single_run`]:
-    /// bitwise a campaign seed's but for a state-space memory (to round-off).
+    /// A single run ([`crate::Simulation`]) from `x0`, `v0` under `f0`: a
+    /// group of width 1, bitwise a campaign seed's with the same force.
     pub(crate) fn single_run(
         shared: &Shared<'_>,
         x0: &[f64],
@@ -56,7 +55,7 @@ impl Group<1> {
         f0: &[f64],
     ) -> (Self, [bool; 1]) {
         let model = shared.model;
-        let memory = GroupMemory::for_single_run(model.radiation(), model.n(), model.dt(), v0);
+        let memory = GroupMemory::new(model.radiation(), model.n(), model.dt(), single(v0));
         Self::with_memory(shared, single(x0), single(v0), single(f0), memory)
     }
 }
@@ -175,7 +174,11 @@ where
         }
         let [a, b, c, d] = sums;
         let sum = (a + b) + (c + d);
-        std::array::from_fn(|s| sum.0[s] == 0.0)
+        let mut finite = [false; W];
+        for (finite, sum) in finite.iter_mut().zip(sum.0) {
+            *finite = sum == 0.0;
+        }
+        finite
     }
 
     /// Advances every run one step to `t + dt` under the external force
@@ -362,9 +365,7 @@ mod tests {
         // state-space memory, the convolution by FFT far lags and blocked,
         // no memory; every seed from its own nonzero start. Each seed in a
         // group of 8, of 4 and of 2 (in other lanes, with other seeds), alone
-        // in a group of 1 and as a single run: the same bits at every step
-        // (a single run to round-off with a state-space memory, whose
-        // channels it steps across the lanes).
+        // in a group of 1 and as a single run: the same bits at every step.
         let (dt, lags) = (0.05, 300);
         let k = kernel(lags, dt);
         let kernel_shape = [lags, N, N];
@@ -382,7 +383,6 @@ mod tests {
             (alpha, RadiationInputs::None),
         ] {
             let context = format!("{scheme:?} {radiation:?}");
-            let fitted = matches!(radiation, RadiationInputs::StateSpace { .. });
             let inputs = ModelInputs {
                 mass: ArrayView::new(&MASS, &SQUARE),
                 stiffness: ArrayView::new(&STIFFNESS, &SQUARE),
@@ -411,15 +411,7 @@ mod tests {
                     let at = format!("{context} seed {s} step {step}");
                     assert_eq!(four[g][step][l], want, "{at}: width 4");
                     assert_eq!(alone[step][0], want, "{at}: width 1");
-                    if fitted {
-                        let pairs = single[step].iter().flatten().zip(want.iter().flatten());
-                        for (&got, &want) in pairs {
-                            let tolerance = 1e-13 * (1.0 + want.abs());
-                            assert!((got - want).abs() <= tolerance, "{at}: a single run");
-                        }
-                    } else {
-                        assert_eq!(single[step], want, "{at}: a single run");
-                    }
+                    assert_eq!(single[step], want, "{at}: a single run");
                     if let Some(l) = pair.iter().position(|&q| q == s) {
                         assert_eq!(two[step][l], want, "{at}: width 2");
                     }

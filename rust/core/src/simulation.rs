@@ -1,7 +1,6 @@
 //! A whole run of a model: its forcing and start, the stepping (an implicit
 //! scheme's as a lock-step group of width 1, [`crate::lockstep`], bitwise a
-//! campaign seed's under the same force but for a state-space memory; or
-//! RK4), and what is recorded of it.
+//! campaign seed's under the same force; or RK4), and what is recorded of it.
 
 use crate::array::ArrayView;
 use crate::error::{Error, Result};

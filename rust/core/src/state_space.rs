@@ -10,9 +10,7 @@
 //! coefficients are broadcast once for all the runs' states, and the rotations
 //! are stepped a pass of several steps at a time ([`SeedRotations`]), each
 //! lane its seed's arithmetic alone, in a fixed order: bitwise the same
-//! whatever `W` and the other lanes. A single run steps the same modes with
-//! its channels across the lanes instead
-//! ([`crate::channel_state_space::StateSpaceMemory`]).
+//! whatever `W` and the other lanes; a single run is a group of width 1.
 
 use std::collections::HashMap;
 
@@ -83,18 +81,18 @@ impl ModalFit {
 
 /// Coefficients of a mode as it is stepped, `[re, im, residue_1, residue_2]`
 /// (the rotation `[[a11, -a21], [a21, a11]]`, then the output row).
-pub(crate) const ROTATION: usize = 4;
+const ROTATION: usize = 4;
 
 /// The modes of one input and one output.
-pub(crate) struct Channel {
-    pub(crate) input: usize,
-    pub(crate) output: usize,
-    pub(crate) modes: Vec<[f64; ROTATION]>,
+struct Channel {
+    input: usize,
+    output: usize,
+    modes: Vec<[f64; ROTATION]>,
 }
 
 /// The modes of each channel (same input and output), channels in order of
 /// first appearance, then those with most modes first (a stable sort).
-pub(crate) fn channels(modes: &[Mode]) -> Vec<Channel> {
+fn channels(modes: &[Mode]) -> Vec<Channel> {
     let mut channels: Vec<Channel> = Vec::new();
     for mode in modes {
         let coefficients = [mode.re, mode.im, mode.residue[0], mode.residue[1]];

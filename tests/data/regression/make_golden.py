@@ -4,6 +4,8 @@ Run from the repository's top folder with the vlfs of commit fdbb6a5 installed
 (``python -W ignore tests/data/regression/make_golden.py``):
 the results of the code before the typed scenario model, which the tests hold
 the current code to (1e-12 of each output's scale). Every fifth sample is kept.
+``statespace_connector_force`` was then rewritten by update_state_space_run.py
+(a single run became the campaign's group of width 1; see there).
 """
 
 import numpy as np
