@@ -245,7 +245,7 @@ def run_with_stderr_on(terminal: bool, args: list[str], cwd: Path) -> str:
     import struct
     import termios
 
-    command = [sys.executable, "-W", "ignore::UserWarning", "-m", "vlfs", *args]
+    command = [sys.executable, "-m", "vlfs", *args]
     if not terminal:
         done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, timeout=300)
         assert done.returncode == 0, done.stderr

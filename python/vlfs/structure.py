@@ -228,7 +228,8 @@ class Structure:
         leaves the weight out, its terms are added; where it holds them for the
         mass properties it records (its mass matrix), those terms are replaced by
         the module's; where it holds them and records nothing, it is taken as it is
-        (:meth:`database_mass` says which)."""
+        (:meth:`database_mass` says which; a scenario refuses that case unless
+        ``[hydro] weight_matches_modules`` says the terms are the modules')."""
         c = self._hydro_blocks(self.hydro["hydrostatic_stiffness"])
         for k, module in enumerate(self.modules):
             cog = self._center_of_gravity(module)
