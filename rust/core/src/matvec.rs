@@ -10,8 +10,9 @@
 //!
 //! [`LaneMatrix::apply_across`] multiplies `W` vectors at once, lanes across
 //! the vectors (a lock-step seed group's states, [`crate::lockstep`]): each
-//! entry of `A` is broadcast once for all of them (eight rows at a time, so
-//! each column's vector is loaded once for eight broadcasts), and each lane
+//! entry of `A` is broadcast once for all of them (as many rows at a time as
+//! the vector path's registers hold, so each column's vector is loaded once
+//! for that many broadcasts), and each lane
 //! sums in the order above, so lane `l` is bitwise `apply` of the `l`-th
 //! vector (and one lane is `apply` itself).
 
@@ -95,26 +96,50 @@ impl LaneMatrix {
         }
         assert_eq!(x.len(), self.cols, "x has one entry a column");
         assert_eq!(y.len(), self.rows, "y has one entry a row");
+        crate::simd::widest(
+            #[inline(always)]
+            |path| {
+                // Each row's even and odd sums, a pair of columns' vectors and
+                // two broadcasts in the path's registers.
+                let lanes = path.registers_of(W);
+                let fits = |rows: usize| 2 * rows * lanes + 2 * lanes + 2 <= path.registers();
+                if fits(8) {
+                    self.tiles_across::<W, 8>(x, y);
+                } else if fits(4) {
+                    self.tiles_across::<W, 4>(x, y);
+                } else {
+                    self.tiles_across::<W, 2>(x, y);
+                }
+            },
+        );
+    }
+
+    /// [`LaneMatrix::apply_across`] in tiles of `R` rows (`R` divides
+    /// [`LANES`]).
+    #[inline(always)]
+    fn tiles_across<const W: usize, const R: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>])
+    where
+        Width<W>: Aligned,
+    {
         let mut at = 0;
         for first in (0..self.rows).step_by(CHUNK * LANES) {
             let height = (CHUNK * LANES).min(self.rows.next_multiple_of(LANES) - first);
             let data = &self.data[at..at + height * self.cols];
-            for top in (0..height.min(self.rows - first)).step_by(LANES) {
-                let end = self.rows.min(first + top + LANES);
-                rows_across(data, height, top, x, &mut y[first + top..end]);
+            for top in (0..height.min(self.rows - first)).step_by(R) {
+                let end = self.rows.min(first + top + R);
+                rows_across::<W, R>(data, height, top, x, &mut y[first + top..end]);
             }
             at += height * self.cols;
         }
     }
 }
 
-/// Rows `top..top + 8` of a chunk `height` rows high (`data`, column by
-/// column) times `W` vectors, into `y` (up to eight of them). Eight rows at a
-/// time, each with its even and odd sums, are sixteen named registers (arrays
-/// of accumulators end up on the stack); each column's vector is loaded once
-/// for the eight.
+/// Rows `top..top + R` of a chunk `height` rows high (`data`, column by
+/// column) times `W` vectors, into `y` (up to `R` of them), each row's even
+/// and odd sums kept in registers; each column's vector is loaded once for
+/// the `R` rows.
 #[inline(always)]
-fn rows_across<const W: usize>(
+fn rows_across<const W: usize, const R: usize>(
     data: &[f64],
     height: usize,
     top: usize,
@@ -123,50 +148,32 @@ fn rows_across<const W: usize>(
 ) where
     Width<W>: Aligned,
 {
-    let rows = |column: &[f64]| -> [Lanes<W>; 8] {
-        let a: &[f64; 8] = column[top..top + 8].try_into().unwrap();
-        a.map(Lanes::splat)
+    let rows = |column: &[f64]| -> [Lanes<W>; R] {
+        let mut out = [Lanes::ZERO; R];
+        for (out, &a) in out.iter_mut().zip(&column[top..top + R]) {
+            *out = Lanes::splat(a);
+        }
+        out
     };
-    let z = Lanes::ZERO;
-    let (mut e0, mut e1, mut e2, mut e3, mut e4, mut e5, mut e6, mut e7) = (z, z, z, z, z, z, z, z);
-    let (mut o0, mut o1, mut o2, mut o3, mut o4, mut o5, mut o6, mut o7) = (z, z, z, z, z, z, z, z);
+    let (mut even, mut odd) = ([Lanes::ZERO; R], [Lanes::ZERO; R]);
     for (xs, pair) in x.chunks_exact(2).zip(data.chunks_exact(2 * height)) {
         let (a, b) = pair.split_at(height);
-        let ([a0, a1, a2, a3, a4, a5, a6, a7], [b0, b1, b2, b3, b4, b5, b6, b7]) =
-            (rows(a), rows(b));
-        e0 = a0.mul_add(xs[0], e0);
-        e1 = a1.mul_add(xs[0], e1);
-        e2 = a2.mul_add(xs[0], e2);
-        e3 = a3.mul_add(xs[0], e3);
-        e4 = a4.mul_add(xs[0], e4);
-        e5 = a5.mul_add(xs[0], e5);
-        e6 = a6.mul_add(xs[0], e6);
-        e7 = a7.mul_add(xs[0], e7);
-        o0 = b0.mul_add(xs[1], o0);
-        o1 = b1.mul_add(xs[1], o1);
-        o2 = b2.mul_add(xs[1], o2);
-        o3 = b3.mul_add(xs[1], o3);
-        o4 = b4.mul_add(xs[1], o4);
-        o5 = b5.mul_add(xs[1], o5);
-        o6 = b6.mul_add(xs[1], o6);
-        o7 = b7.mul_add(xs[1], o7);
+        let (a, b) = (rows(a), rows(b));
+        for (e, a) in even.iter_mut().zip(a) {
+            *e = a.mul_add(xs[0], *e);
+        }
+        for (o, b) in odd.iter_mut().zip(b) {
+            *o = b.mul_add(xs[1], *o);
+        }
     }
     if let ([s], Some(column)) = (
         x.chunks_exact(2).remainder(),
         data.chunks_exact(height).last(),
     ) {
-        let [a0, a1, a2, a3, a4, a5, a6, a7] = rows(column);
-        e0 = a0.mul_add(*s, e0);
-        e1 = a1.mul_add(*s, e1);
-        e2 = a2.mul_add(*s, e2);
-        e3 = a3.mul_add(*s, e3);
-        e4 = a4.mul_add(*s, e4);
-        e5 = a5.mul_add(*s, e5);
-        e6 = a6.mul_add(*s, e6);
-        e7 = a7.mul_add(*s, e7);
+        for (e, a) in even.iter_mut().zip(rows(column)) {
+            *e = a.mul_add(*s, *e);
+        }
     }
-    let even = [e0, e1, e2, e3, e4, e5, e6, e7];
-    let odd = [o0, o1, o2, o3, o4, o5, o6, o7];
     for ((y, e), o) in y.iter_mut().zip(even).zip(odd) {
         *y = e + o;
     }
@@ -260,10 +267,13 @@ mod tests {
 
     #[test]
     fn products_across_lanes_are_the_products_of_each_lane() {
-        check_across::<1>();
-        check_across::<2>();
-        check_across::<3>();
-        check_across::<4>();
-        check_across::<8>();
+        // On every vector path: tiles of rows as its registers hold them.
+        crate::simd::on_every_path(|| {
+            check_across::<1>();
+            check_across::<2>();
+            check_across::<3>();
+            check_across::<4>();
+            check_across::<8>();
+        });
     }
 }

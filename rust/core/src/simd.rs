@@ -79,6 +79,28 @@ impl Path {
         }
     }
 
+    /// Number of vector registers.
+    pub const fn registers(self) -> usize {
+        match self {
+            Path::Avx512 | Path::Neon => 32,
+            Path::Avx2 | Path::Scalar => 16,
+        }
+    }
+
+    /// Number of `f64` a vector register holds.
+    pub const fn register_width(self) -> usize {
+        match self {
+            Path::Avx512 => 8,
+            Path::Avx2 => 4,
+            Path::Neon | Path::Scalar => 2,
+        }
+    }
+
+    /// Registers one [`Lanes<W>`] of `w` lanes takes.
+    pub const fn registers_of(self, w: usize) -> usize {
+        w.div_ceil(self.register_width())
+    }
+
     fn code(self) -> u8 {
         match self {
             Path::Avx512 => 1,

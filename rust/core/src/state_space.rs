@@ -256,18 +256,51 @@ where
     /// over the channel's modes in order.
     #[inline(always)]
     fn pass(&mut self) {
+        crate::simd::widest(
+            #[inline(always)]
+            |path| {
+                // A mode's inputs, sums and state, 18 lane arrays, in the
+                // path's registers: lanes a register wide at most.
+                let width = path.register_width();
+                if W <= width {
+                    self.pass_in::<W>();
+                } else if width == 4 {
+                    self.pass_in::<4>();
+                } else {
+                    self.pass_in::<2>();
+                }
+            },
+        );
+    }
+
+    /// [`SeedRotations::pass`] on the lanes `H` at a time (`H` divides `W`),
+    /// each channel's coefficients read from the L1 cache after its first `H`.
+    #[inline(always)]
+    fn pass_in<const H: usize>(&mut self)
+    where
+        Width<H>: Aligned,
+    {
         let mut at = 0;
         let per_channel = self.channels.iter().zip(&self.recent).zip(&mut self.sums);
         for ((&SeedChannel { count, start, .. }, recent), sums) in per_channel {
-            // A copy, so the inputs stay in registers through the modes.
-            let (u, mut s) = (*recent, [Lanes::ZERO; PASS]);
-            let modes = self.coefficients[start..start + count]
-                .iter()
-                .zip(&mut self.state[at..at + count]);
-            for (row, z) in modes {
-                rotation_pass(row, z, &u, &mut s);
+            let rows = &self.coefficients[start..start + count];
+            let states = &mut self.state[at..at + count];
+            for part in 0..W / H {
+                // A copy, so the inputs stay in registers through the modes.
+                let (mut u, mut s) = ([Lanes::<H>::ZERO; PASS], [Lanes::<H>::ZERO; PASS]);
+                for (u, recent) in u.iter_mut().zip(recent) {
+                    *u = lanes_of(recent, part);
+                }
+                for (row, z) in rows.iter().zip(states.iter_mut()) {
+                    let mut x = [lanes_of(&z[0], part), lanes_of(&z[1], part)];
+                    rotation_pass(row, &mut x, &u, &mut s);
+                    set_lanes(&mut z[0], part, x[0]);
+                    set_lanes(&mut z[1], part, x[1]);
+                }
+                for (sum, s) in sums.iter_mut().zip(s) {
+                    set_lanes(sum, part, s);
+                }
             }
-            *sums = s;
             at += count;
         }
     }
@@ -303,6 +336,28 @@ where
             out[output] = out[output] + h;
         }
     }
+}
+
+/// Lanes `part H .. (part + 1) H` of `x`.
+#[inline(always)]
+fn lanes_of<const W: usize, const H: usize>(x: &Lanes<W>, part: usize) -> Lanes<H>
+where
+    Width<W>: Aligned,
+    Width<H>: Aligned,
+{
+    let mut out = Lanes::ZERO;
+    out.0.copy_from_slice(&x.0[part * H..(part + 1) * H]);
+    out
+}
+
+/// Sets lanes `part H .. (part + 1) H` of `x` to `value`.
+#[inline(always)]
+fn set_lanes<const W: usize, const H: usize>(x: &mut Lanes<W>, part: usize, value: Lanes<H>)
+where
+    Width<W>: Aligned,
+    Width<H>: Aligned,
+{
+    x.0[part * H..(part + 1) * H].copy_from_slice(&value.0);
 }
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
@@ -471,37 +526,39 @@ mod tests {
     }
 
     /// The memory of `modes` on `n` DOFs for the seeds `0..W`, a seed a lane,
-    /// its histories after each of `steps` pushes; stepped in the widest
-    /// vector extension (hardware FMA) and checked bitwise the same stepped
-    /// without it (libm's `fma`).
+    /// its histories after each of `steps` pushes, on every vector path
+    /// (lanes passed a register wide), checked bitwise the same on each.
     fn histories<const W: usize>(n: usize, modes: &[Mode], steps: usize) -> Vec<Vec<Lanes<W>>>
     where
         Width<W>: Aligned,
     {
         let fit = ModalFit::new(n, modes.to_vec()).unwrap();
-        let mut memory = SeedStateSpace::<W>::new(&fit, &vec![Lanes::ZERO; n]);
-        assert_eq!(memory.mode_count(), modes.len());
-        let mut baseline = memory.clone();
-        (0..steps)
-            .map(|step| {
-                let v: Vec<Lanes<W>> = (0..n)
-                    .map(|j| Lanes::new(std::array::from_fn(|s| velocity(step, j, s))))
-                    .collect();
-                let mut got = vec![Lanes::ZERO; n];
-                crate::simd::widest(
-                    #[inline(always)]
-                    |_| {
-                        memory.push(&v);
-                        memory.history(&mut got);
-                    },
-                );
-                let mut plain = vec![Lanes::ZERO; n];
-                baseline.push(&v);
-                baseline.history(&mut plain);
-                assert_eq!(got, plain, "step {step}: the widest path and the baseline");
-                got
-            })
-            .collect()
+        let run = || {
+            let mut memory = SeedStateSpace::<W>::new(&fit, &vec![Lanes::ZERO; n]);
+            assert_eq!(memory.mode_count(), modes.len());
+            (0..steps)
+                .map(|step| {
+                    let v: Vec<Lanes<W>> = (0..n)
+                        .map(|j| Lanes::new(std::array::from_fn(|s| velocity(step, j, s))))
+                        .collect();
+                    let mut got = vec![Lanes::ZERO; n];
+                    crate::simd::widest(
+                        #[inline(always)]
+                        |_| {
+                            memory.push(&v);
+                            memory.history(&mut got);
+                        },
+                    );
+                    got
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut paths = crate::simd::on_every_path(run).into_iter();
+        let (first, want) = paths.next().unwrap();
+        for (path, got) in paths {
+            assert!(got == want, "the {path} path differs from the {first} path");
+        }
+        want
     }
 
     /// The memory of `modes` on `n` DOFs for a lock-step group of 8 seeds,

@@ -4,8 +4,8 @@
 //! amplitudes. It does not depend on the motion, so it is evaluated [`AHEAD`]
 //! steps at a time: the amplitudes (`2 n_c n` numbers a seed, 24 kB for 50
 //! components on 30 DOF) are read once for [`AHEAD`] steps, whose sums stay
-//! in registers, [`DOFS`] DOFs at a time (each component's phasors read once
-//! for them). Each DOF's sum runs over the components in order,
+//! in registers, up to [`DOFS`] DOFs at a time, as many as the vector path's
+//! registers hold (each component's phasors read once for them). Each DOF's sum runs over the components in order,
 //! `f <- re_j cos_j + (f - im_j sin_j)` from zero by two fused multiply-adds,
 //! the same in every lane and every vector extension.
 
@@ -14,9 +14,9 @@ use crate::simd::{Aligned, Lanes, Width};
 
 /// Steps evaluated together.
 const AHEAD: usize = 4;
-/// DOFs summed together (`DOFS x AHEAD` sums, two multiply-adds deep a
-/// component: enough independent chains to keep both FMA ports busy; three,
-/// as [`SeedWaves::sum_dofs`] is written).
+/// The most DOFs summed together (`DOFS x AHEAD` sums, two multiply-adds
+/// deep a component: enough independent chains to keep both FMA ports busy;
+/// fewer where the path's registers hold fewer, [`SeedWaves::evaluate`]).
 const DOFS: usize = 3;
 
 /// `cos(w_j t)` and `sin(w_j t)` at `t = step dt`, lane by lane, advanced step
@@ -212,12 +212,33 @@ where
                 }
             }
         }
+        crate::simd::widest(
+            #[inline(always)]
+            |path| {
+                // Each DOF's sums and its component's two parts in the
+                // path's registers, four left for the phasors and the rest.
+                let fits =
+                    |dofs: usize| dofs * (AHEAD + 2) * path.registers_of(W) + 4 <= path.registers();
+                if fits(DOFS) {
+                    self.sum_all::<DOFS>();
+                } else if fits(2) {
+                    self.sum_all::<2>();
+                } else {
+                    self.sum_all::<1>();
+                }
+            },
+        );
+    }
+
+    /// The block's forces on every DOF, `D` DOFs at a time.
+    #[inline(always)]
+    fn sum_all<const D: usize>(&mut self) {
         let n_c = self.cos.len();
         let mut i = 0;
         while i < self.n {
-            if i + DOFS <= self.n {
-                self.sum_dofs::<DOFS>(i, n_c);
-                i += DOFS;
+            if i + D <= self.n {
+                self.sum_dofs::<D>(i, n_c);
+                i += D;
             } else {
                 self.sum_dofs::<1>(i, n_c);
                 i += 1;
@@ -225,13 +246,13 @@ where
         }
     }
 
-    /// The block's forces on DOFs `first..first + D`, `D` 1 or [`DOFS`] (each
+    /// The block's forces on DOFs `first..first + D`, `D` up to [`DOFS`] (each
     /// DOF's sums named apart: as an array over the DOFs they go to the stack).
     #[inline(always)]
     fn sum_dofs<const D: usize>(&mut self, first: usize, n_c: usize) {
         let (cos, sin) = (&self.cos[..n_c], &self.sin[..n_c]);
-        // With D = 1 the second and third DOFs' slices are not read; they
-        // repeat the first, which keeps them in bounds.
+        // The slices of DOFs past `D` are not read; they repeat the last,
+        // which keeps them in bounds.
         let parts = |d: usize| {
             let i = first + d.min(D - 1);
             &self.amplitudes[2 * n_c * i..2 * n_c * (i + 1)]
@@ -241,8 +262,10 @@ where
         let [s0, s1, s2] = &mut sums;
         for (j, (cos, sin)) in cos.iter().zip(sin).enumerate() {
             add_component(s0, p0, j, cos, sin);
-            if D == DOFS {
+            if D >= 2 {
                 add_component(s1, p1, j, cos, sin);
+            }
+            if D >= 3 {
                 add_component(s2, p2, j, cos, sin);
             }
         }
@@ -315,12 +338,26 @@ mod tests {
 
     #[test]
     fn every_lane_is_its_seeds_sum_in_order() {
-        // Every width of the DOF chunks, seeds of different component counts
-        // (padded lanes), empty lanes; every step of a run and jumps, lane by
-        // lane bitwise against the plain sum with one seed's phasors.
+        // Groups of 1, 6 and 8 lanes (one, two and three DOFs summed
+        // together on AVX2) on every vector path.
+        crate::simd::on_every_path(|| {
+            lanes_are_their_seeds_sums::<1>();
+            lanes_are_their_seeds_sums::<6>();
+            lanes_are_their_seeds_sums::<8>();
+        });
+    }
+
+    /// Every width of the DOF chunks, seeds of different component counts
+    /// (padded lanes), empty lanes; every step of a run and jumps, lane by
+    /// lane bitwise against the plain sum with one seed's phasors.
+    fn lanes_are_their_seeds_sums<const W: usize>()
+    where
+        Width<W>: Aligned,
+    {
         for n in [1usize, 3, 4, 5, 7, 8, 30, 37] {
             let parts: Vec<_> = [5, 0, 9, 1]
                 .iter()
+                .take(W)
                 .enumerate()
                 .map(|(s, &n_c)| harmonics(n, n_c, s))
                 .collect();
@@ -329,10 +366,12 @@ mod tests {
                 .map(|[omega, real, imag]| Harmonics { omega, real, imag })
                 .collect();
             let dt = 0.05;
-            let mut waves = SeedWaves::<6>::new(&seeds, n, dt);
+            let mut waves = SeedWaves::<W>::new(&seeds, n, dt);
             let mut phasors: Vec<_> = seeds
                 .iter()
-                .map(|h| Phasors::<1>::new(h.omega.iter().map(|&w| Lanes::splat(w)).collect(), dt))
+                .map(|h| {
+                    Phasors::<1>::new(h.omega.iter().map(|&w| Lanes::<1>::splat(w)).collect(), dt)
+                })
                 .collect();
             for step in (0..600).chain([7, 8, 1000, 1001, 1002, 1003, 1004]) {
                 let got = crate::simd::widest(|_| waves.at(step).to_vec());
@@ -346,11 +385,14 @@ mod tests {
                             let rest = (-seed.imag[j * n + i]).mul_add(sin, want);
                             want = seed.real[j * n + i].mul_add(cos, rest);
                         }
-                        assert_eq!(got.0[l], want, "n {n} step {step} DOF {i} seed {l}");
+                        assert_eq!(got.0[l], want, "W {W} n {n} step {step} DOF {i} seed {l}");
                     }
                 }
                 for got in &got {
-                    assert_eq!(got.0[4..], [0.0; 2], "empty lanes");
+                    assert!(
+                        got.0[seeds.len()..].iter().all(|&v| v == 0.0),
+                        "empty lanes"
+                    );
                 }
             }
         }
