@@ -24,7 +24,7 @@
 //! sums are a fixed sequence of fused multiply-adds in lag order, its own and
 //! the same whatever the other columns hold or how many there are.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::simd::{LANES, Lanes, Path};
 
@@ -49,6 +49,8 @@ pub(crate) struct ReversedLags {
     rows: usize,
     /// `W_k` in reversed lag order, row-major `rows x (lags n)` (the extra rows zero).
     data: Vec<f64>,
+    /// The same for a single column ([`ReversedLags::down`]), made by its first sum.
+    down: OnceLock<Vec<Lanes>>,
 }
 
 impl ReversedLags {
@@ -69,7 +71,24 @@ impl ReversedLags {
             lags,
             rows,
             data,
+            down: OnceLock::new(),
         }
+    }
+
+    /// The kernel [`LANES`] rows at a time, for a single column's sums
+    /// vectorised down the rows: `[chunk (lags n) + q]` holds entry `q` of rows
+    /// `chunk LANES ..` (the rows past `n` zero).
+    fn down(&self) -> &[Lanes] {
+        self.down.get_or_init(|| {
+            let width = self.lags * self.n;
+            let mut down = vec![Lanes::ZERO; self.n.div_ceil(LANES) * width];
+            for i in 0..self.n {
+                for (q, &w) in self.data[i * width..(i + 1) * width].iter().enumerate() {
+                    down[(i / LANES) * width + q].0[i % LANES] = w;
+                }
+            }
+            down
+        })
     }
 }
 
@@ -96,6 +115,12 @@ pub(crate) struct BlockedSum {
     in_block: usize,
     /// A step's histories of one vector of columns, `rows` of them.
     sums: Vec<Lanes>,
+    /// A single column's velocities, `capacity` samples of `n`, oldest-first
+    /// (`buffer` and `known` are then empty): its sums are vectorised down the
+    /// rows ([`ReversedLags::down`]), in the same order.
+    line: Vec<f64>,
+    /// A single column's known parts, [`LANES`] rows a vector: `[s chunks + chunk]`.
+    known_down: Vec<Lanes>,
 }
 
 impl BlockedSum {
@@ -109,7 +134,8 @@ impl BlockedSum {
         let steps = block.next_multiple_of(tile);
         // A block's windows reach `steps` samples past the newest.
         let capacity = 3 * lags + 2 * steps;
-        let vectors = cols.div_ceil(LANES);
+        let single = cols == 1;
+        let vectors = if single { 0 } else { cols.div_ceil(LANES) };
         let mut sum = Self {
             n,
             cols,
@@ -125,6 +151,8 @@ impl BlockedSum {
             known: vec![Lanes::ZERO; vectors * steps * rows],
             in_block: 0,
             sums: vec![Lanes::ZERO; rows],
+            line: vec![0.0; if single { capacity * n } else { 0 }],
+            known_down: vec![Lanes::ZERO; if single { steps * n.div_ceil(LANES) } else { 0 }],
         };
         sum.write(lags - 1, v0);
         sum
@@ -133,6 +161,10 @@ impl BlockedSum {
     /// `v[c n + j]` into sample slot `t` of every column.
     fn write(&mut self, t: usize, v: &[f64]) {
         let (n, capacity) = (self.n, self.capacity);
+        if self.cols == 1 {
+            self.line[t * n..(t + 1) * n].copy_from_slice(v);
+            return;
+        }
         for (c, v) in v.chunks_exact(n).enumerate() {
             let at = ((c / LANES) * capacity + t) * n;
             for (slot, &value) in self.buffer[at..at + n].iter_mut().zip(v) {
@@ -152,6 +184,10 @@ impl BlockedSum {
             for column in self.buffer.chunks_exact_mut(capacity * n) {
                 column.copy_within((newest + 1 - lags) * n..(newest + 1) * n, 0);
             }
+            if self.cols == 1 {
+                self.line
+                    .copy_within((newest + 1 - lags) * n..(newest + 1) * n, 0);
+            }
             at = lags;
         }
         self.write(at, v);
@@ -160,6 +196,9 @@ impl BlockedSum {
 
     /// Starts a block: the histories of its steps from the velocities known now.
     fn start_block(&mut self) {
+        if self.cols == 1 {
+            return self.start_block_down();
+        }
         let (n, lags, block, newest) = (self.n, self.lags, self.block, self.newest);
         let (capacity, steps, rows) = (self.capacity, self.steps, self.rows);
         let width = lags * n;
@@ -199,6 +238,11 @@ impl BlockedSum {
         if self.in_block == 0 {
             self.start_block();
         }
+        if self.cols == 1 {
+            self.history_down(out);
+            self.in_block = (self.in_block + 1) % self.block;
+            return;
+        }
         let (s, steps, rows) = (self.in_block, self.steps, self.rows);
         // The lags into this block's own velocities: the kernel's last `s`
         // column blocks (lags `s` down to 1) times the last `s` velocities.
@@ -234,6 +278,93 @@ impl BlockedSum {
             }
         }
         self.in_block = (s + 1) % self.block;
+    }
+}
+
+impl BlockedSum {
+    /// [`BlockedSum::start_block`] of a single column, down the rows: each
+    /// row's known sums in lag order as the columns' are, `S` steps at a time
+    /// (as many as the path's registers hold), [`LANES`] rows a vector.
+    fn start_block_down(&mut self) {
+        let (n, lags, block, newest, steps) =
+            (self.n, self.lags, self.block, self.newest, self.steps);
+        self.line[(newest + 1) * n..(newest + block) * n].fill(0.0);
+        let windows = &self.line[(newest + 1 - lags) * n..];
+        let (down, known) = (self.weighted.down(), &mut self.known_down);
+        let tile = self.tile;
+        crate::simd::widest(
+            #[inline(always)]
+            |path| {
+                // `S` steps' sums, a kernel vector and a broadcast in registers.
+                let lanes = path.registers_of(LANES);
+                let fits = |s: usize| s <= tile && (s + 1) * lanes + 1 <= path.registers();
+                let width = lags * n;
+                if fits(8) {
+                    down_known::<8>(down, width, windows, n, steps, known);
+                } else if fits(4) {
+                    down_known::<4>(down, width, windows, n, steps, known);
+                } else if fits(2) {
+                    down_known::<2>(down, width, windows, n, steps, known);
+                } else {
+                    down_known::<1>(down, width, windows, n, steps, known);
+                }
+            },
+        );
+    }
+
+    /// [`BlockedSum::history`] of a single column, down the rows.
+    fn history_down(&mut self, out: &mut [f64]) {
+        let (n, lags, newest, s) = (self.n, self.lags, self.newest, self.in_block);
+        let (from, count, width) = ((lags - s) * n, s * n, lags * n);
+        let recent = &self.line[(newest + 1 - s) * n..(newest + 1) * n];
+        let chunks = n.div_ceil(LANES);
+        let (down, known) = (
+            self.weighted.down(),
+            &self.known_down[s * chunks..][..chunks],
+        );
+        crate::simd::widest(
+            #[inline(always)]
+            |_| {
+                for (chunk, (&known, out)) in known.iter().zip(out.chunks_mut(LANES)).enumerate() {
+                    let kernel = &down[chunk * width + from..][..count];
+                    let mut h = known;
+                    for (w, &v) in kernel.iter().zip(recent) {
+                        h = w.mul_add(Lanes::splat(v), h);
+                    }
+                    out.copy_from_slice(&h.0[..out.len()]);
+                }
+            },
+        );
+    }
+}
+
+/// The known parts of a single column's `steps` histories, `S` steps at a
+/// time: `known[s chunks + c] = sum_q down[c width + q] windows[s n + q]` over
+/// the `width` entries in order, one fused multiply-add each. Call it inside
+/// [`crate::simd::widest`].
+#[inline(always)]
+fn down_known<const S: usize>(
+    down: &[Lanes],
+    width: usize,
+    windows: &[f64],
+    n: usize,
+    steps: usize,
+    known: &mut [Lanes],
+) {
+    let chunks = n.div_ceil(LANES);
+    for first in (0..steps).step_by(S) {
+        let windows = &windows[first * n..][..width + (S - 1) * n];
+        for (c, kernel) in down.chunks_exact(width).enumerate() {
+            let mut sums = [Lanes::ZERO; S];
+            for (q, w) in kernel.iter().enumerate() {
+                for (s, sum) in sums.iter_mut().enumerate() {
+                    *sum = w.mul_add(Lanes::splat(windows[s * n + q]), *sum);
+                }
+            }
+            for (s, sum) in sums.into_iter().enumerate() {
+                known[(first + s) * chunks + c] = sum;
+            }
+        }
     }
 }
 
@@ -420,7 +551,15 @@ mod tests {
 
     #[test]
     fn every_vector_path_gives_the_same_bits() {
-        let (lags, n, cols, steps) = (40, 5, 11, 120);
+        // Columns across the lanes, and a single one down the rows (11 rows:
+        // a partial vector of them).
+        for (n, cols) in [(5, 11), (11, 1)] {
+            every_path_gives_the_same_bits(n, cols);
+        }
+    }
+
+    fn every_path_gives_the_same_bits(n: usize, cols: usize) {
+        let (lags, steps) = (40, 120);
         let (weighted, velocities) = case(lags, n, cols, steps);
         for block in [1, 3, 8, 32] {
             crate::simd::assert_same_bits_on_every_path(&format!("block {block}"), || {
