@@ -20,9 +20,11 @@
 //!
 //! Several inputs with the same kernel (identical modules, and the seeds of a
 //! lock-step group) are its columns, [`LANES`] of them side by side in a
-//! vector: each kernel entry is broadcast once for all of them. A column's
-//! sums are a fixed sequence of fused multiply-adds in lag order, its own and
-//! the same whatever the other columns hold or how many there are.
+//! vector: each kernel entry is broadcast once for all of them. A single
+//! column is vectorised down the rows instead, [`LANES`] rows a vector
+//! ([`ReversedLags::down`]). A column's sums are a fixed sequence of fused
+//! multiply-adds in lag order, its own and the same whatever the other
+//! columns hold or how many there are, alone or among others.
 
 use std::sync::{Arc, OnceLock};
 
