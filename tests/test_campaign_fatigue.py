@@ -255,6 +255,9 @@ def test_the_command_counts_the_fatigue_of_a_scenario_with_a_fatigue_table(chain
         "--hysteresis", "-5",
     )  # fmt: skip
     assert refused(done, "hysteresis must be a finite number >= 0")
+    # Rainflow counts the records: the spectral stress-range distribution is no option.
+    done = run_cli("montecarlo", str(chain.source), "--seeds", "2", "--method", "dirlik")
+    assert refused(done, "unrecognized arguments: --method")
 
 
 def test_a_nonlinear_campaigns_impact_case_counts_its_own_run(tmp_path):

@@ -79,6 +79,13 @@ def test_a_bad_fender_is_named_by_its_file_line_and_key(replace, message):
         paper_with(FENDER.replace(*replace))
 
 
+def test_a_fender_point_far_from_its_module_is_warned_about():
+    far = FENDER.replace("position = [101.25, -57.5, 0.0]", "position = [5000.0, -57.5, 0.0]")
+    where = r"paper_fender.toml:\d+: \[\[fender\]\] #1 \(quay\) position"
+    with pytest.warns(UserWarning, match=where + r".* from module 'M1'.*on the module\?"):
+        paper_with(far)
+
+
 def test_the_frequency_domain_refuses_a_fender():
     with pytest.raises(InputError, match=r"\[\[fender\]\] #1 \(quay\): the frequency-domain"):
         vlfs.rao(paper_with(FENDER).with_heading(0.0), np.linspace(0.2, 1.0, 5))

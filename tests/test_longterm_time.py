@@ -209,6 +209,8 @@ def test_bad_time_domain_arguments_are_refused(chain):
         longterm(chain, site, method="time-domain", duration=60.0)
     with pytest.raises(InputError, match="hysteresis = 5.0 filters the time-domain fatigue"):
         longterm(chain, site, method="spectral", hysteresis=5.0)
+    with pytest.raises(InputError, match="law = 'rice' is the short-term law of spectral cells"):
+        longterm(chain, site, method="time-domain", law="rice")
 
 
 def test_the_command_runs_time_domain_cells_and_writes_their_figures(tmp_path):

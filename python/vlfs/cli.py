@@ -597,9 +597,13 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_fatigue_options(command: argparse.ArgumentParser, stress_needed: str) -> None:
+def _add_fatigue_options(
+    command: argparse.ArgumentParser, stress_needed: str, *, spectral: bool = True
+) -> None:
     """The options of the ``[fatigue]`` keys, each replacing the table's; the table
-    comes from ``--fatigue FILE`` or the input's scenario (``vlfs schema``)."""
+    comes from ``--fatigue FILE`` or the input's scenario (``vlfs schema``).
+    ``--method`` (the spectral stress-range distribution) only where the command
+    computes spectral fatigue (``spectral``)."""
     group = command.add_argument_group(
         "fatigue",
         "the connectors' fatigue detail: the input's [fatigue] table (or --fatigue "
@@ -624,11 +628,12 @@ def _add_fatigue_options(command: argparse.ArgumentParser, stress_needed: str) -
         choices=["air", "seawater-cp"],
         help="the S-N curve's environment (default: seawater-cp)",
     )
-    group.add_argument(
-        "--method",
-        choices=["dirlik", "narrow-band"],
-        help="stress-range distribution of spectral fatigue (default: dirlik)",
-    )
+    if spectral:
+        group.add_argument(
+            "--method",
+            choices=["dirlik", "narrow-band"],
+            help="stress-range distribution of spectral fatigue (default: dirlik)",
+        )
     group.add_argument("--thickness", type=float, help="mm, for the thickness correction")
     group.add_argument(
         "--reference-cycles",
@@ -698,7 +703,9 @@ def parser() -> argparse.ArgumentParser:
         "--peaks", type=int, default=0, help="keep each seed's K largest cycle peaks (default: 0)"
     )
     _add_fatigue_options(
-        mc, "counts each seed's rainflow fatigue when given or in a [fatigue] table"
+        mc,
+        "counts each seed's rainflow fatigue when given or in a [fatigue] table",
+        spectral=False,
     )
     mc.add_argument(
         "--hysteresis",
@@ -815,9 +822,8 @@ def parser() -> argparse.ArgumentParser:
     )
     lt.add_argument(
         "--law",
-        default="rayleigh",
         choices=["rayleigh", "rice"],
-        help="short-term law of the maxima (default: rayleigh)",
+        help="short-term law of the maxima of spectral cells (default: rayleigh)",
     )
     _add_fatigue_options(lt, "computes the fatigue when given or in a [fatigue] table")
     lt.add_argument(

@@ -176,7 +176,7 @@ def longterm(
     site: SiteTable | None = None,
     *,
     years: Sequence[float] = YEARS,
-    law: str = "rayleigh",
+    law: str | None = None,
     fatigue: FatigueDetail | None = None,
     threads: int | None = None,
     client: Any = None,
@@ -200,10 +200,11 @@ def longterm(
         ``[site]`` by default.
     years : sequence of float
         Return periods (years, > 0) of the loads.
-    law : {"rayleigh", "rice"}
+    law : {"rayleigh", "rice"}, optional
         Short-term law of the maxima of spectral cells: one a zero up-crossing,
-        Rayleigh; or every peak, Rice's law of the response's bandwidth (the time
-        domain fits a Gumbel law to the record maxima instead).
+        Rayleigh (the default); or every peak, Rice's law of the response's
+        bandwidth. The time domain fits a Gumbel law to the record maxima
+        instead, and refuses a ``law``.
     fatigue : FatigueDetail, optional
         The S-N curve and stress per load of the fatigue; the scenario's
         ``[fatigue]`` table by default (no fatigue without either).
@@ -266,9 +267,10 @@ def longterm(
     ------
     InputError
         No site, a regular sea, a return period that is not > 0, an unknown
-        ``law``, a heading outside the database's, a fatigue detail without
-        factors for every connector, or a ``store`` that is a file or holds
-        something other than a regular file where a cell's file goes; an unknown
+        ``law`` or one given to time-domain cells, a heading outside the
+        database's, a fatigue detail without factors for every connector, or a
+        ``store`` that is a file or holds something other than a regular file
+        where a cell's file goes; an unknown
         ``method``; ``method="spectral"`` of a model that is not linear (naming
         where, and saying to use the time domain); bad ``seeds`` or ``duration``; a
         ``hysteresis`` other than 0 without fatigue or with spectral cells.
@@ -280,7 +282,7 @@ def longterm(
     spans = np.asarray(years, dtype=float)
     if spans.ndim != 1 or spans.size == 0 or not np.all(np.isfinite(spans) & (spans > 0)):
         raise InputError(f"years must be return periods > 0, got {list(years)!r}")
-    if law not in LAWS:
+    if law is not None and law not in LAWS:
         raise InputError(f"law must be one of {LAWS}, got {law!r}")
     if fatigue is None and scenario.fatigue is not None:
         fatigue = FatigueDetail.from_table(scenario.fatigue)
@@ -297,6 +299,11 @@ def longterm(
             f"{len(places)} place(s) make the sea states' model nonlinear (laws, fenders, "
             "links that break or are released); use the time domain: "
             'method="time-domain" (vlfs longterm --analysis time-domain)'
+        )
+    if method == "time-domain" and law is not None:
+        raise InputError(
+            f"law = {law!r} is the short-term law of spectral cells; the time domain "
+            "fits a Gumbel law to each cell's record maxima (leave the law out)"
         )
     if hysteresis != 0.0 and (fatigue is None or method == "spectral"):
         raise InputError(
@@ -329,7 +336,7 @@ def longterm(
         )
         data.attrs["cells_from_store"] = stored.reused
         return data
-    data = longterm_dataset(scenario, states, cells, spans, law, fatigue)
+    data = longterm_dataset(scenario, states, cells, spans, law or "rayleigh", fatigue)
     data.attrs["cells_from_store"] = stored.reused
     return data
 

@@ -1112,8 +1112,9 @@ class Scenario:
                 )
 
     def _warn_far_points(self, where: Callable[..., Where]) -> None:
-        """Warns about connector, mooring and impact points far from their modules
-        (farther than ``FAR_POINT`` times a module's largest radius of gyration)."""
+        """Warns about connector, mooring, impact, ship and fender points far from
+        their modules (farther than ``FAR_POINT`` times a module's largest radius of
+        gyration)."""
         modules = {m.name: m for m in self.modules}
 
         def size(m: ModuleTable) -> float:
@@ -1126,6 +1127,7 @@ class Scenario:
         placed += [("mooring", k, m, (m.module,)) for k, m in enumerate(self.moorings)]
         placed += [("impact", k, i, (i.module,)) for k, i in enumerate(self.impacts)]
         placed += [("ship", k, i, (i.module,)) for k, i in enumerate(self.ships)]
+        placed += [("fender", k, f, (f.module,)) for k, f in enumerate(self.fenders)]
         for table, k, item, ends in placed:
             for end in ends:
                 module = modules[end]
