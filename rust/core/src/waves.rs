@@ -5,7 +5,8 @@
 //! steps at a time: the amplitudes (`2 n_c n` numbers a seed, 24 kB for 50
 //! components on 30 DOF) are read once for [`AHEAD`] steps, whose sums stay
 //! in registers, up to [`DOFS`] DOFs at a time, as many as the vector path's
-//! registers hold (each component's phasors read once for them). Each DOF's sum runs over the components in order,
+//! registers hold (each component's phasors read once for them). Each DOF's
+//! sum runs over the components in order,
 //! `f <- re_j cos_j + (f - im_j sin_j)` from zero by two fused multiply-adds,
 //! the same in every lane and every vector extension.
 
