@@ -46,6 +46,7 @@ def test_a_fender_without_friction_is_a_compression_only_mooring():
     normal = fender.fender_force.sel(fender="quay", component="normal").values
     assert normal.max() > 1e6 and np.all(normal >= 0.0)
     assert np.all(fender.fender_force.sel(component=["tangent 1", "tangent 2"]).values == 0.0)
+    assert "component" not in mooring.coords, "the fenders' components only with fenders"
     for name in ("connector_force", "motion"):
         a, b = fender[name].values, mooring[name].values
         assert np.max(np.abs(a - b)) <= 1e-12 * np.max(np.abs(b)), name

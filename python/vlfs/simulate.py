@@ -313,7 +313,7 @@ def simulate(
             "impact": scenario.impact_names(),
             "ship": scenario.ship_names(),
             "fender": scenario.fender_names(),
-            "component": ["normal", "tangent 1", "tangent 2"],
+            **({"component": ["normal", "tangent 1", "tangent 2"]} if scenario.fenders else {}),
         },
         attrs={
             "title": scenario.title,
