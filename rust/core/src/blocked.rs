@@ -298,8 +298,7 @@ impl BlockedSum {
             #[inline(always)]
             |path| {
                 // `S` steps' sums, a kernel vector and a broadcast in registers.
-                let lanes = path.registers_of(LANES);
-                let fits = |s: usize| s <= tile && (s + 1) * lanes < path.registers();
+                let fits = |s: usize| s <= tile && path.holds(s + 1, LANES, 1);
                 let width = lags * n;
                 if fits(8) {
                     down_known::<8>(down, width, windows, n, steps, known);

@@ -101,8 +101,7 @@ impl LaneMatrix {
             |path| {
                 // Each row's even and odd sums, a pair of columns' vectors and
                 // two broadcasts in the path's registers.
-                let lanes = path.registers_of(W);
-                let fits = |rows: usize| 2 * rows * lanes + 2 * lanes + 2 <= path.registers();
+                let fits = |rows: usize| path.holds(2 * rows + 2, W, 2);
                 if fits(8) {
                     self.tiles_across::<W, 8>(x, y);
                 } else if fits(4) {

@@ -96,9 +96,10 @@ impl Path {
         }
     }
 
-    /// Registers one [`Lanes<W>`] of `w` lanes takes.
-    pub const fn registers_of(self, w: usize) -> usize {
-        w.div_ceil(self.register_width())
+    /// Whether `arrays` lane arrays of `w` lanes ([`Lanes<W>`]) and `spare`
+    /// more registers fit in the path's registers (a kernel's tile without spills).
+    pub const fn holds(self, arrays: usize, w: usize, spare: usize) -> bool {
+        arrays * w.div_ceil(self.register_width()) + spare <= self.registers()
     }
 
     fn code(self) -> u8 {

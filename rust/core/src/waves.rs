@@ -218,8 +218,7 @@ where
             |path| {
                 // Each DOF's sums and its component's two parts in the
                 // path's registers, four left for the phasors and the rest.
-                let fits =
-                    |dofs: usize| dofs * (AHEAD + 2) * path.registers_of(W) + 4 <= path.registers();
+                let fits = |dofs: usize| path.holds(dofs * (AHEAD + 2), W, 4);
                 if fits(DOFS) {
                     self.sum_all::<DOFS>();
                 } else if fits(2) {
