@@ -291,11 +291,18 @@ where
                 for (u, recent) in u.iter_mut().zip(recent) {
                     *u = lanes_of(recent, part);
                 }
+                // The modes' new states, then their outputs: each loop's
+                // eight lane arrays (the inputs, or the sums) stay in
+                // registers on every path, where one loop over both spills.
                 for (row, z) in rows.iter().zip(states.iter_mut()) {
                     let mut x = [lanes_of(&z[0], part), lanes_of(&z[1], part)];
-                    rotation_pass(row, &mut x, &u, &mut s);
+                    advance(row, &mut x, &u);
                     set_lanes(&mut z[0], part, x[0]);
                     set_lanes(&mut z[1], part, x[1]);
+                }
+                for (row, z) in rows.iter().zip(states.iter()) {
+                    let x = [lanes_of(&z[0], part), lanes_of(&z[1], part)];
+                    add_outputs(row, &x, &mut s);
                 }
                 for (sum, s) in sums.iter_mut().zip(s) {
                     set_lanes(sum, part, s);
@@ -361,21 +368,13 @@ where
 }
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
-/// (oldest first) from its `z = [x1, x2]`, and `sums[j] += c A^j z` of its
-/// new state.
+/// (oldest first) from its `z = [x1, x2]`.
 #[inline(always)]
-fn rotation_pass<const W: usize>(
-    row: &[f64; BLOCKED],
-    z: &mut [Lanes<W>; 2],
-    u: &[Lanes<W>; PASS],
-    sums: &mut [Lanes<W>; PASS],
-) where
+fn advance<const W: usize>(row: &[f64; BLOCKED], z: &mut [Lanes<W>; 2], u: &[Lanes<W>; PASS])
+where
     Width<W>: Aligned,
 {
-    // SAFETY: a read of a valid `f64`. Read one by one, the coefficients are
-    // broadcast; loaded together, LLVM pairs neighbours across the two
-    // states' lanes in shuffles.
-    let at = |k: usize| Lanes::splat(unsafe { std::ptr::read_volatile(&row[k]) });
+    let at = |k: usize| Lanes::splat(row[k]);
     // The inputs' part, newest first: A^0 e1 = e1, then A^m e1 u_{P-1-m}.
     let mut z1 = u[PASS - 1];
     let mut z2 = at(SECOND_ROWS) * u[PASS - 2];
@@ -390,8 +389,19 @@ fn rotation_pass<const W: usize>(
     z1 = p11.mul_add(x1, minus_p21.mul_add(x2, z1));
     z2 = p21.mul_add(x1, p11.mul_add(x2, z2));
     *z = [z1, z2];
+}
+
+/// `sums[j] += c A^j z` of a damped rotation of [`SeedRotations`] at its
+/// state `z`, `j < PASS`.
+#[inline(always)]
+fn add_outputs<const W: usize>(row: &[f64; BLOCKED], z: &[Lanes<W>; 2], sums: &mut [Lanes<W>; PASS])
+where
+    Width<W>: Aligned,
+{
+    let [z1, z2] = *z;
     for (j, sum) in sums.iter_mut().enumerate() {
-        *sum = at(OUTPUTS + 2 * j).mul_add(z1, at(OUTPUTS + 2 * j + 1).mul_add(z2, *sum));
+        let (c1, c2) = (row[OUTPUTS + 2 * j], row[OUTPUTS + 2 * j + 1]);
+        *sum = Lanes::splat(c1).mul_add(z1, Lanes::splat(c2).mul_add(z2, *sum));
     }
 }
 
