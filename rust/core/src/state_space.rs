@@ -369,26 +369,38 @@ where
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
 /// (oldest first) from its `z = [x1, x2]`.
+///
+/// Each new state is two chains of fused multiply-adds added at the end: the
+/// newer half of the inputs then the state's first component, and the older
+/// half then its second. A single chain of ten would wait on its latency.
 #[inline(always)]
 fn advance<const W: usize>(row: &[f64; BLOCKED], z: &mut [Lanes<W>; 2], u: &[Lanes<W>; PASS])
 where
     Width<W>: Aligned,
 {
+    const HALF: usize = PASS / 2;
     let at = |k: usize| Lanes::splat(row[k]);
-    // The inputs' part, newest first: A^0 e1 = e1, then A^m e1 u_{P-1-m}.
-    let mut z1 = u[PASS - 1];
-    let mut z2 = at(SECOND_ROWS) * u[PASS - 2];
-    for m in 1..PASS {
-        z1 = at(FIRST_ROWS + m - 1).mul_add(u[PASS - 1 - m], z1);
+    // A^m e1 u_{P-1-m}, newest first (A^0 e1 = e1): m < HALF, then m >= HALF.
+    let (mut new1, mut new2) = (u[PASS - 1], at(SECOND_ROWS) * u[PASS - 2]);
+    let (mut old1, mut old2) = (
+        at(FIRST_ROWS + HALF - 1) * u[PASS - 1 - HALF],
+        at(SECOND_ROWS + HALF - 1) * u[PASS - 1 - HALF],
+    );
+    for m in 1..HALF {
+        new1 = at(FIRST_ROWS + m - 1).mul_add(u[PASS - 1 - m], new1);
         if m > 1 {
-            z2 = at(SECOND_ROWS + m - 1).mul_add(u[PASS - 1 - m], z2);
+            new2 = at(SECOND_ROWS + m - 1).mul_add(u[PASS - 1 - m], new2);
         }
+        let m = m + HALF;
+        old1 = at(FIRST_ROWS + m - 1).mul_add(u[PASS - 1 - m], old1);
+        old2 = at(SECOND_ROWS + m - 1).mul_add(u[PASS - 1 - m], old2);
     }
     let (p11, p21, minus_p21) = (at(0), at(1), at(2));
     let [x1, x2] = *z;
-    z1 = p11.mul_add(x1, minus_p21.mul_add(x2, z1));
-    z2 = p21.mul_add(x1, p11.mul_add(x2, z2));
-    *z = [z1, z2];
+    *z = [
+        p11.mul_add(x1, new1) + minus_p21.mul_add(x2, old1),
+        p21.mul_add(x1, new2) + p11.mul_add(x2, old2),
+    ];
 }
 
 /// `sums[j] += c A^j z` of a damped rotation of [`SeedRotations`] at its
