@@ -259,6 +259,27 @@ where
     pub(crate) fn splat(value: f64) -> Self {
         Self::new([value; W])
     }
+
+    /// Lanes `part H .. (part + 1) H` (`H` divides `W`): a kernel's tile a
+    /// register wide.
+    #[inline(always)]
+    pub(crate) fn part<const H: usize>(&self, part: usize) -> Lanes<H>
+    where
+        Width<H>: Aligned,
+    {
+        let mut out = Lanes::ZERO;
+        out.0.copy_from_slice(&self.0[part * H..(part + 1) * H]);
+        out
+    }
+
+    /// Sets lanes `part H .. (part + 1) H` to `value` ([`Lanes::part`]).
+    #[inline(always)]
+    pub(crate) fn set_part<const H: usize>(&mut self, part: usize, value: Lanes<H>)
+    where
+        Width<H>: Aligned,
+    {
+        self.0[part * H..(part + 1) * H].copy_from_slice(&value.0);
+    }
 }
 
 macro_rules! lane_wise {

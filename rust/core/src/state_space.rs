@@ -289,23 +289,23 @@ where
                 // A copy, so the inputs stay in registers through the modes.
                 let (mut u, mut s) = ([Lanes::<H>::ZERO; PASS], [Lanes::<H>::ZERO; PASS]);
                 for (u, recent) in u.iter_mut().zip(recent) {
-                    *u = lanes_of(recent, part);
+                    *u = recent.part(part);
                 }
                 // The modes' new states, then their outputs: each loop's
                 // eight lane arrays (the inputs, or the sums) stay in
                 // registers on every path, where one loop over both spills.
                 for (row, z) in rows.iter().zip(states.iter_mut()) {
-                    let mut x = [lanes_of(&z[0], part), lanes_of(&z[1], part)];
+                    let mut x = [z[0].part(part), z[1].part(part)];
                     advance(row, &mut x, &u);
-                    set_lanes(&mut z[0], part, x[0]);
-                    set_lanes(&mut z[1], part, x[1]);
+                    z[0].set_part(part, x[0]);
+                    z[1].set_part(part, x[1]);
                 }
                 for (row, z) in rows.iter().zip(states.iter()) {
-                    let x = [lanes_of(&z[0], part), lanes_of(&z[1], part)];
+                    let x = [z[0].part(part), z[1].part(part)];
                     add_outputs(row, &x, &mut s);
                 }
                 for (sum, s) in sums.iter_mut().zip(s) {
-                    set_lanes(sum, part, s);
+                    sum.set_part(part, s);
                 }
             }
             at += count;
@@ -343,28 +343,6 @@ where
             out[output] = out[output] + h;
         }
     }
-}
-
-/// Lanes `part H .. (part + 1) H` of `x`.
-#[inline(always)]
-fn lanes_of<const W: usize, const H: usize>(x: &Lanes<W>, part: usize) -> Lanes<H>
-where
-    Width<W>: Aligned,
-    Width<H>: Aligned,
-{
-    let mut out = Lanes::ZERO;
-    out.0.copy_from_slice(&x.0[part * H..(part + 1) * H]);
-    out
-}
-
-/// Sets lanes `part H .. (part + 1) H` of `x` to `value`.
-#[inline(always)]
-fn set_lanes<const W: usize, const H: usize>(x: &mut Lanes<W>, part: usize, value: Lanes<H>)
-where
-    Width<W>: Aligned,
-    Width<H>: Aligned,
-{
-    x.0[part * H..(part + 1) * H].copy_from_slice(&value.0);
 }
 
 /// One damped rotation of [`SeedRotations`] across the [`PASS`] inputs `u`
