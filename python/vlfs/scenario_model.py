@@ -13,6 +13,7 @@ import numpy as np
 from . import engine
 from .hydro.statespace import StateSpace
 from .nonlinear import NonlinearSpring, compression_only
+from .ordered import weighted_sum
 from .radiation import radiation_attributes, radiation_fit
 from .scenario import FenderTable, Scenario
 from .sea import WaveComponents
@@ -222,9 +223,10 @@ class ScenarioModel:
         rows = max(1, min(4096, WAVE_CHUNK // (16 * waves.omega.size)))  # bounded memory
         for start in range(0, t.size, rows):
             chunk = t[start : start + rows]
-            force[start : start + chunk.size] = (
-                np.exp(1j * np.outer(chunk, waves.omega)) @ phasors
-            ).real
+            turned = np.exp(1j * np.outer(chunk, waves.omega))
+            force[start : start + chunk.size] = weighted_sum(
+                turned.real, phasors.real
+            ) - weighted_sum(turned.imag, phasors.imag)
         ramped = force * ramp_factor(t, self.scenario.time.ramp)[:, None]
         return self.on_engine_dofs(ramped[:, self.free])
 

@@ -11,6 +11,7 @@ import xarray as xr
 from .engine import CumminsResult
 from .hydro import DOF_NAMES
 from .memory_budget import require_memory
+from .ordered import weighted_sum
 from .provenance import provenance
 from .scenario import Scenario
 from .scenario_model import ScenarioModel, ramp_factor, ship_contact
@@ -148,7 +149,7 @@ def ship_results(model: ScenarioModel, result: CumminsResult) -> dict[str, Any]:
     maps = np.array(
         [ship_contact(model.structure, model.scenario, k).map[:n_free] for k in range(len(ships))]
     )
-    point = result.displacement[:, :n_free] @ maps.T  # the struck points along the courses
+    point = weighted_sum(result.displacement[:, :n_free], maps.T)  # struck points along the courses
 
     def trapezoid(values: np.ndarray) -> np.ndarray:
         return np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(values, axis=0), axis=0)
@@ -269,7 +270,7 @@ def simulate(
     loads = (result.output if result.output is not None else np.zeros((t.size, 0))).reshape(
         t.size, n_conn, 3
     )
-    stretch = motion @ structure.connector_stretch().T
+    stretch = weighted_sum(motion, structure.connector_stretch().T)
     hydro = structure.hydro
     data = xr.Dataset(
         {

@@ -28,11 +28,13 @@ needed. Treatment of the ends of the frequency range:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
+from ..ordered import weighted_sum
 
 
 def _sinc(x: np.ndarray) -> np.ndarray:
@@ -44,7 +46,8 @@ def fourier_integrals(x: np.ndarray, f: np.ndarray, y: np.ndarray) -> tuple[np.n
     """``int f(x) cos(x y) dx`` and ``int f(x) sin(x y) dx`` over ``[x[0], x[-1]]``
     for the piecewise-linear interpolant of ``f`` (samples along axis 0), for each ``y``.
 
-    Returns two arrays of shape ``(len(y),) + f.shape[1:]``.
+    Returns two arrays of shape ``(len(y),) + f.shape[1:]``; their sums are
+    taken in a fixed order (:func:`vlfs.ordered.weighted_sum`), not by BLAS.
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
@@ -54,15 +57,16 @@ def fourier_integrals(x: np.ndarray, f: np.ndarray, y: np.ndarray) -> tuple[np.n
     half = 0.5 * np.diff(x)
     my, hy = np.outer(y, middle), np.outer(y, half)
     shape = (len(y),) + np.shape(f)[1:]
+    sinc_hy = _sinc(hy)
     # cos part: f_N x_N S(x_N y) - f_0 x_0 S(x_0 y) - sum Delta f_k m_k S(m_k y) S(h_k y)
     ends = np.outer(x[-1] * _sinc(x[-1] * y), flat[-1]) - np.outer(x[0] * _sinc(x[0] * y), flat[0])
-    cos_part = ends - (middle * _sinc(my) * _sinc(hy)) @ rise
+    cos_part = ends - weighted_sum(middle * _sinc(my) * sinc_hy, rise)
     # sin part: -[f_N cos(x_N y) - f_0 cos(x_0 y) - sum Delta f_k cos(m_k y) S(h_k y)] / y
     with np.errstate(divide="ignore", invalid="ignore"):
         bracket = (
             np.outer(np.cos(x[-1] * y), flat[-1])
             - np.outer(np.cos(x[0] * y), flat[0])
-            - (np.cos(my) * _sinc(hy)) @ rise
+            - weighted_sum(np.cos(my) * sinc_hy, rise)
         )
         sin_part = np.where(y[:, None] == 0.0, 0.0, -bracket / y[:, None])
     return cos_part.reshape(shape), sin_part.reshape(shape)
@@ -93,7 +97,7 @@ def fold_tail(kernel: np.ndarray, dt: float) -> np.ndarray:
     half = 0.5 * t[-1]
     bump = np.where(t > half, np.sin(np.pi * (t - half) / half) ** 2, 0.0)
     bump[-1] = 0.0
-    bump /= weights @ bump
+    bump /= math.fsum(weights * bump)
     return kernel - bump.reshape(shape) * integral
 
 

@@ -37,6 +37,7 @@ mod matvec;
 pub mod memory;
 pub mod model;
 pub mod nonlinear;
+pub mod ordered;
 mod partitioned;
 pub mod scheme;
 pub mod simd;

@@ -10,6 +10,7 @@ mod arrays;
 mod campaign;
 mod errors;
 mod model;
+mod ordered;
 mod scheme;
 
 /// The vector path the engine steps on (``VLFS_SIMD``, or the widest available).
@@ -46,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<campaign::SeedWaves>()?;
     m.add_function(wrap_pyfunction!(campaign::_panicking_campaign, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::reversals, m)?)?;
+    m.add_function(wrap_pyfunction!(ordered::weighted_sum, m)?)?;
     m.add_function(wrap_pyfunction!(simd_path, m)?)?;
     m.add_function(wrap_pyfunction!(simd_paths, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
