@@ -2,8 +2,9 @@
 
 OpenBLAS picks a kernel family for the processor it runs on; forcing another
 (``OPENBLAS_CORETYPE``) stands in for another machine. The radiation kernel,
-the wave force and a short `simulate` of the paper's example are compared
-bit for bit across families this processor can run.
+the wave force and a short `simulate` of the paper's example, and the wave
+harmonics of an oblique sea, are compared bit for bit across families this
+processor can run.
 """
 
 from __future__ import annotations
@@ -39,12 +40,15 @@ case = (
 )
 model = ScenarioModel.of(case)
 data = simulate(case)
+oblique = case.with_heading(75.0)
+harmonics = ScenarioModel.of(oblique).harmonics(oblique.waves())
 digest = lambda a: hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 print(json.dumps({{
     "kernel": digest(model.arrays["kernel"]),
     "wave_force": digest(model.wave_force(case.time.samples(), case.waves())),
     "connector_force": digest(data["connector_force"].values),
     "connector_displacement": digest(data["connector_displacement"].values),
+    "harmonics_75": digest(np.concatenate([np.ravel(h) for h in harmonics])),
 }}))
 """
 
