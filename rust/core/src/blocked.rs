@@ -115,7 +115,8 @@ pub(crate) struct BlockedSum {
     known: Vec<Lanes>,
     /// Position of the next step within the block.
     in_block: usize,
-    /// A step's histories of one vector of columns, `rows` of them.
+    /// A step's histories of one vector of columns, `rows` of them (none for
+    /// a single column, whose sums are [`BlockedSum::history_down`]'s).
     sums: Vec<Lanes>,
     /// A single column's velocities, `capacity` samples of `n`, oldest-first
     /// (`buffer` and `known` are then empty): its sums are vectorised down the
@@ -152,7 +153,7 @@ impl BlockedSum {
             newest: lags - 1,
             known: vec![Lanes::ZERO; vectors * steps * rows],
             in_block: 0,
-            sums: vec![Lanes::ZERO; rows],
+            sums: vec![Lanes::ZERO; if single { 0 } else { rows }],
             line: vec![0.0; if single { capacity * n } else { 0 }],
             known_down: vec![Lanes::ZERO; if single { steps * n.div_ceil(LANES) } else { 0 }],
         };
