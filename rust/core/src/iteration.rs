@@ -11,12 +11,12 @@
 //!
 //! does not change during a run: it is factorised once (LU with partial
 //! pivoting, which also checks it is not singular) and inverted, so that
-//! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | P | Q] [x; v; a]` is one `n x 4n`
-//! matrix-vector product a step, besides the memory history (a pair of
-//! triangular solves on a 30-DOF system cost more than the whole product).
-//! Newmark's method (`alpha_m = alpha_f = 0`) takes it in predictor form,
-//! `a_{n+1} = S^{-1} (forces) - S^{-1} [C | B_e] [x~; v~]`, `n x 3n`
-//! (see `Update`). The lock-step groups ([`crate::lockstep`]) step with it.
+//! `a_{n+1} = S^{-1} (forces - [C | P | Q] [x; v; a])` is a few matrix-vector
+//! products a step, besides the memory history (a pair of triangular solves
+//! on a 30-DOF system cost more than the whole product). Newmark's method
+//! (`alpha_m = alpha_f = 0`) takes it in predictor form,
+//! `a_{n+1} = S^{-1} (forces - [C | B_e] [x~; v~])` (see `Update`). The
+//! lock-step groups ([`crate::lockstep`]) step with it ([`Gain`]).
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::{Llt, PartialPivLu, Solve};
@@ -26,6 +26,8 @@ use crate::error::{Error, Result};
 use crate::matvec::LaneMatrix;
 use crate::model::Radiation;
 use crate::scheme::Implicit;
+use crate::simd::{Aligned, Lanes, Width};
+use crate::sparse::SparseLanes;
 
 /// The linear system to integrate: square `n x n` matrices, row-major.
 #[derive(Debug, Clone, Copy)]
@@ -63,10 +65,8 @@ pub(crate) fn square(data: &[f64], n: usize) -> Mat<f64> {
 /// scheme's coefficients only: shared by the lock-step groups of a run or a
 /// campaign ([`crate::lockstep`]).
 pub(crate) struct Iteration {
-    /// `[S^{-1} | -S^{-1} [C | P | Q]]`, `n x 4n`, or in predictor form
-    /// `[S^{-1} | -S^{-1} [C | B_e]]`, `n x 3n`: `a_{n+1} = gain input`
-    /// (`input` the forces, then [`Update::gain_input`]).
-    pub(crate) gain: LaneMatrix,
+    /// `a_{n+1}` from the forces and [`Update::gain_input`].
+    pub(crate) gain: Gain,
     pub(crate) update: Update,
     /// `dt K_0 / 2` when `alpha_f != 0`, to form `R_{n+1}`.
     pub(crate) k0_half: Option<LaneMatrix>,
@@ -145,18 +145,8 @@ impl Iteration {
         }
 
         let inverse = lu.solve(Mat::<f64>::identity(n, n));
-        let mut gain = Mat::zeros(n, n + terms);
-        gain.subcols_mut(0, n).copy_from(&inverse);
-        matmul(
-            gain.subcols_mut(n, terms),
-            Accum::Replace,
-            &inverse,
-            &applied,
-            -1.0,
-            Par::Seq,
-        );
         Ok(Self {
-            gain: LaneMatrix::new(gain.as_ref()),
+            gain: Gain::new(&inverse, &applied),
             update,
             k0_half: k0_half
                 .filter(|_| alpha_f != 0.0)
@@ -179,6 +169,96 @@ impl Iteration {
         matmul(a0.as_mut(), Accum::Add, &self.stiffness, x, -1.0, Par::Seq);
         let a0 = self.mass.solve(&a0);
         (0..n).map(|i| a0[(i, 0)]).collect()
+    }
+}
+
+/// The new acceleration from the step's `input`: the force terms `f`, then
+/// the known terms `y` ([`Update::gain_input`]) that the matrix `K`
+/// (`[C | B_e]` or `[C | P | Q]`) takes to forces, `a_{n+1} = S^{-1} (f - K y)`.
+/// Each lane is its own product, in the same order whatever the width.
+#[derive(Debug, Clone)]
+pub(crate) enum Gain {
+    /// `[S^{-1} | -S^{-1} K] [f; y]`, one dense product: `n (n + m)`
+    /// multiply-adds for `m` known terms.
+    Dense(LaneMatrix),
+    /// `S^{-1} (f - K y)` with `K`'s nonzeros only: `n^2` multiply-adds and
+    /// `K`'s terms, the cheaper where `K` is sparse (the stiffness and damping
+    /// of a chain of modules join neighbours only).
+    Residual {
+        inverse: LaneMatrix,
+        minus_known: SparseLanes,
+    },
+}
+
+/// What a sparse term costs against a dense one (its column index and its
+/// coefficient's broadcast are loads of their own).
+const SPARSE_TERM_COST: usize = 2;
+
+impl Gain {
+    /// From `S^{-1}` and `K` (`n x m`): the residual form where its products
+    /// cost fewer multiply-adds ([`SPARSE_TERM_COST`]).
+    fn new(inverse: &Mat<f64>, known: &Mat<f64>) -> Self {
+        let (n, m) = (known.nrows(), known.ncols());
+        let row_major: Vec<f64> = (0..n)
+            .flat_map(|i| (0..m).map(move |k| -known[(i, k)]))
+            .collect();
+        let minus_known = SparseLanes::new(&row_major, m);
+        if n * n + SPARSE_TERM_COST * minus_known.terms() < n * (n + m) {
+            Self::Residual {
+                inverse: LaneMatrix::new(inverse.as_ref()),
+                minus_known,
+            }
+        } else {
+            Self::dense(inverse, known)
+        }
+    }
+
+    /// [`Gain::Dense`] from `S^{-1}` and `K`.
+    fn dense(inverse: &Mat<f64>, known: &Mat<f64>) -> Self {
+        let (n, m) = (known.nrows(), known.ncols());
+        let mut gain = Mat::zeros(n, n + m);
+        gain.subcols_mut(0, n).copy_from(inverse);
+        matmul(
+            gain.subcols_mut(n, m),
+            Accum::Replace,
+            inverse,
+            known,
+            -1.0,
+            Par::Seq,
+        );
+        Self::Dense(LaneMatrix::new(gain.as_ref()))
+    }
+
+    /// Length of the input: the `n` force terms and the known terms.
+    pub(crate) fn cols(&self) -> usize {
+        match self {
+            Self::Dense(gain) => gain.cols(),
+            Self::Residual {
+                inverse,
+                minus_known,
+            } => inverse.cols() + minus_known.cols(),
+        }
+    }
+
+    /// `a = S^{-1} (f - K y)` lane by lane for `input = [f; y]`; the residual
+    /// form leaves `f - K y` in place of `f`. Call it inside
+    /// [`crate::simd::widest`].
+    #[inline(always)]
+    pub(crate) fn apply_across<const W: usize>(&self, input: &mut [Lanes<W>], a: &mut [Lanes<W>])
+    where
+        Width<W>: Aligned,
+    {
+        match self {
+            Self::Dense(gain) => gain.apply_across(input, a),
+            Self::Residual {
+                inverse,
+                minus_known,
+            } => {
+                let (forces, known) = input.split_at_mut(a.len());
+                minus_known.add_product_across(known, forces);
+                inverse.apply_across(forces, a);
+            }
+        }
     }
 }
 
@@ -297,6 +377,7 @@ mod tests {
     use crate::memory::{MemoryEvaluation, PlanCache};
     use crate::model::Kernel;
     use crate::scheme::Scheme;
+    use crate::simd::{assert_same_bits_on_every_path, single_mut};
 
     /// A 3-DOF system with coupled mass, damping, stiffness and memory.
     fn system_data() -> [Vec<f64>; 4] {
@@ -339,7 +420,8 @@ mod tests {
                 input.resize(iteration.gain.cols(), 0.0);
                 iteration.update.gain_input(&state, &mut input);
                 let mut a_new = vec![0.0; 3];
-                iteration.gain.apply(&input, &mut a_new);
+                let (input_lanes, a_lanes) = (single_mut(&mut input), single_mut(&mut a_new));
+                crate::simd::widest(|_| iteration.gain.apply_across(input_lanes, a_lanes));
                 let mut advanced = state.clone();
                 iteration.update.advance(&mut advanced, &input, &a_new);
                 next.push(advanced);
@@ -365,5 +447,140 @@ mod tests {
         let alpha = Scheme::generalized_alpha(0.8).unwrap().implicit().unwrap();
         let alpha = Iteration::new(&system, alpha).unwrap();
         assert_eq!(alpha.gain.cols(), 12, "generalized-alpha keeps [x; v; a]");
+    }
+
+    /// A chain of `n` DOFs: mass and springs between neighbours, damping and
+    /// a one-lag kernel on the diagonal.
+    fn chain_data(n: usize) -> [Vec<f64>; 4] {
+        let at = |i: usize, j: usize| i * n + j;
+        let (mut mass, mut damping) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut stiffness, mut kernel) = (vec![0.0; n * n], vec![0.0; n * n]);
+        for i in 0..n {
+            for j in 0..n {
+                mass[at(i, j)] = match i.abs_diff(j) {
+                    0 => 3.0 + i as f64,
+                    1 => 0.5 / (1 + i + j) as f64,
+                    _ => 0.0,
+                };
+            }
+            damping[at(i, i)] = 0.2 + 0.01 * i as f64;
+            kernel[at(i, i)] = 0.6 - 0.02 * i as f64;
+            stiffness[at(i, i)] = 8.0 + i as f64;
+            if i + 1 < n {
+                stiffness[at(i, i + 1)] = -3.0;
+                stiffness[at(i + 1, i)] = -3.0;
+            }
+        }
+        [mass, damping, stiffness, kernel]
+    }
+
+    #[test]
+    fn a_chain_takes_the_residual_form_which_is_the_dense_one_to_round_off() {
+        let n = 12;
+        let [mass, damping, stiffness, kernel] = chain_data(n);
+        let radiation = Radiation::Convolution {
+            kernel: Kernel {
+                data: kernel,
+                lags: 1,
+            },
+            evaluation: MemoryEvaluation::Automatic,
+            plan: PlanCache::default(),
+        };
+        let system = System {
+            n,
+            mass: &mass,
+            damping: &damping,
+            stiffness: &stiffness,
+            radiation: &radiation,
+            dt: 0.05,
+        };
+        let apply = |gain: &Gain, input: &[f64]| {
+            let (mut input, mut a) = (input.to_vec(), vec![0.0; n]);
+            crate::simd::widest(|_| gain.apply_across(single_mut(&mut input), single_mut(&mut a)));
+            a
+        };
+        for scheme in [Scheme::newmark(0.25, 0.5), Scheme::generalized_alpha(0.8)] {
+            let scheme = scheme.unwrap().implicit().unwrap();
+            let iteration = Iteration::new(&system, scheme).unwrap();
+            let Gain::Residual { minus_known, .. } = &iteration.gain else {
+                panic!("a chain's stiffness and damping are sparse: {scheme:?}");
+            };
+            let known = Mat::from_fn(n, minus_known.cols(), |i, k| {
+                let mut unit = vec![0.0; minus_known.cols()];
+                unit[k] = -1.0;
+                let mut row = vec![0.0; n];
+                minus_known.add_product(&unit, &mut row);
+                row[i]
+            });
+            let dense = Gain::dense(&iteration.inverse, &known);
+            let input: Vec<f64> = (0..iteration.gain.cols())
+                .map(|k| ((k * 7 % 11) as f64 - 5.0) * 0.37)
+                .collect();
+            let (residual, dense) = (apply(&iteration.gain, &input), apply(&dense, &input));
+            for (r, d) in residual.iter().zip(&dense) {
+                assert!((r - d).abs() <= 1e-13 * d.abs().max(1.0), "{r} vs {d}");
+            }
+            if iteration.update.predictor {
+                // S a = f - C x~ - B_e v~, S = M + gamma dt B_e + beta dt^2 C.
+                let (m, k) = (square(&mass, n), square(&stiffness, n));
+                let b_e = square(&damping, n) + system.k0_half().unwrap();
+                let s = &m + &b_e * faer::Scale(0.5 * 0.05) + &k * faer::Scale(0.25 * 0.05 * 0.05);
+                let column = |v: &[f64]| Mat::from_fn(v.len(), 1, |i, _| v[i]);
+                let (f, x, v) = (&input[..n], &input[n..2 * n], &input[2 * n..]);
+                let balance =
+                    &s * column(&residual) + &k * column(x) + &b_e * column(v) - column(f);
+                for i in 0..n {
+                    assert!(balance[(i, 0)].abs() < 1e-12 * 20.0, "{balance:?}");
+                }
+            }
+            // Four runs a lane each, each bitwise alone, on every vector path.
+            let runs: [Vec<f64>; 4] = std::array::from_fn(|l| {
+                input
+                    .iter()
+                    .map(|x| x * (1.0 + l as f64) - l as f64)
+                    .collect()
+            });
+            assert_same_bits_on_every_path("the residual gain across lanes", || {
+                let mut lanes: Vec<Lanes<4>> = (0..input.len())
+                    .map(|k| Lanes::new(std::array::from_fn(|l| runs[l][k])))
+                    .collect();
+                let mut a = vec![Lanes::<4>::ZERO; n];
+                crate::simd::widest(|_| iteration.gain.apply_across(&mut lanes, &mut a));
+                for (l, run) in runs.iter().enumerate() {
+                    let alone = apply(&iteration.gain, run);
+                    for (lanes, alone) in a.iter().zip(&alone) {
+                        assert_eq!(lanes.0[l].to_bits(), alone.to_bits(), "lane {l}");
+                    }
+                }
+                a.iter().flat_map(|a| a.0).collect()
+            });
+        }
+    }
+
+    #[test]
+    fn a_dense_stiffness_keeps_the_dense_gain() {
+        let [mass, damping, _, kernel] = chain_data(12);
+        let stiffness: Vec<f64> = (0..144)
+            .map(|k| if k % 13 == 0 { 20.0 } else { 0.1 })
+            .collect();
+        let radiation = Radiation::Convolution {
+            kernel: Kernel {
+                data: kernel,
+                lags: 1,
+            },
+            evaluation: MemoryEvaluation::Automatic,
+            plan: PlanCache::default(),
+        };
+        let system = System {
+            n: 12,
+            mass: &mass,
+            damping: &damping,
+            stiffness: &stiffness,
+            radiation: &radiation,
+            dt: 0.05,
+        };
+        let scheme = Scheme::newmark(0.25, 0.5).unwrap().implicit().unwrap();
+        let iteration = Iteration::new(&system, scheme).unwrap();
+        assert!(matches!(iteration.gain, Gain::Dense(_)));
     }
 }

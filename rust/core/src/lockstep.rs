@@ -5,8 +5,8 @@
 //!
 //! A step is the memory's history ([`GroupMemory`]: the state-space modes or
 //! the convolution, their coefficients read once for the group), the
-//! `n x 4n` (or `n x 3n`) gain of the [`Iteration`] times the group's states,
-//! and the scheme's update. The gain, output and state-space coefficients
+//! [`Iteration`]'s gain ([`crate::iteration::Gain`]) applied to the group's
+//! forces and states, and the scheme's update. The gain, output and state-space coefficients
 //! and the convolution's spectra are read once a step for the whole group,
 //! and each lane does its run's arithmetic alone, in a fixed order, with no
 //! sum across lanes: a run's result is bitwise the same whatever the width of
@@ -288,7 +288,7 @@ where
         update.gain_input(flat(&self.state), flat_mut(&mut self.input));
         iteration
             .gain
-            .apply_across(&self.input, &mut self.acceleration);
+            .apply_across(&mut self.input, &mut self.acceleration);
         self.steps += 1;
         if let Some((coupling, springs)) = self.springs.as_deref_mut() {
             springs.correct(coupling, &self.state, &mut self.acceleration, self.steps);

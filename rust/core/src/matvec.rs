@@ -1,5 +1,5 @@
 //! Small dense matrix-vector products for the per-step work (the stepper's
-//! `n x 4n` or `n x 3n` gain), in a fixed summation order whatever the vector extension.
+//! `S^{-1}` or gain, [`crate::iteration::Gain`]), in a fixed summation order whatever the vector extension.
 //!
 //! The matrix is stored column by column, each column as lane arrays (rows
 //! padded with zeros to a multiple of [`LANES`]). `y = A x` takes up to four

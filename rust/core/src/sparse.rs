@@ -75,6 +75,17 @@ impl SparseLanes {
         sparse
     }
 
+    /// Number of columns.
+    pub(crate) fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Multiply-adds of [`SparseLanes::add_product_across`] a lane: four
+    /// rows at a time, each as many as the longest of the four.
+    pub(crate) fn terms(&self) -> usize {
+        QUAD * self.quad_terms.len()
+    }
+
     /// `y += A x`, each `y_i` adding its row's terms in column order by fused
     /// multiply-adds (the zeros of a column kept for the others in its block
     /// add nothing).
