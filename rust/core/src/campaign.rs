@@ -14,7 +14,7 @@
 //! Seeds run in lock-step groups on the threads (the crate's `lockstep`
 //! module): the seeds are dealt into groups of 8 (`GROUP`) in order, the
 //! rest into one group of the narrowest width of 1, 2, 4 or 8 that holds
-//! them ([`group_widths`]), and each group runs on one thread from start to
+//! them (`group_widths`), and each group runs on one thread from start to
 //! end, every shared coefficient read once a step for its seeds. A seed's
 //! arithmetic is its own lane, in a fixed order, so its result is bitwise the
 //! same whatever the number of threads, the seeds in the call, its group or
@@ -913,7 +913,7 @@ pub fn run_seed(
     outcome.pop().unwrap_or(Err(Error::Cancelled))
 }
 
-/// Runs every seed in lock-step groups ([`group_widths`]: groups of 8, the
+/// Runs every seed in lock-step groups (groups of 8, the
 /// seeds in order, the rest in one narrower group) on `threads` threads (at
 /// least one); `done` counts seeds as they end, and setting `cancel` stops
 /// the campaign early (the seeds not finished then come back as
