@@ -211,6 +211,8 @@ def test_bad_time_domain_arguments_are_refused(chain):
         longterm(chain, site, method="spectral", hysteresis=5.0)
     with pytest.raises(InputError, match="law = 'rice' is the short-term law of spectral cells"):
         longterm(chain, site, method="time-domain", law="rice")
+    with pytest.raises(InputError, match="radiation = 'kernel' is the radiation of spectral"):
+        longterm(chain, site, method="time-domain", radiation="kernel")
 
 
 def test_the_command_runs_time_domain_cells_and_writes_their_figures(tmp_path):
@@ -239,6 +241,13 @@ def test_the_command_runs_time_domain_cells_and_writes_their_figures(tmp_path):
         "--analysis", "spectral",
     )  # fmt: skip
     assert refused(done, "--analysis time-domain")
+    # spectral fatigue's --method, for time-domain cells: chosen (auto) or asked for
+    for analysis in ("auto", "time-domain"):
+        done = run_cli(
+            "longterm", str(scenario.source), "--site", str(site), "-o", str(out),
+            "--analysis", analysis, "--method", "narrow-band",
+        )  # fmt: skip
+        assert refused(done, "--method narrow-band is the stress-range distribution of spectral")
 
 
 def test_spectral_fatigue_of_a_nonlinear_scenario_is_refused_not_run_in_time(tmp_path):

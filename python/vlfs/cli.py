@@ -382,6 +382,7 @@ def _fatigue_lines(data: xr.Dataset) -> list[str]:
 
 def _longterm(args: argparse.Namespace) -> int:
     from .longterm import longterm
+    from .longterm_time import nonlinear_places
     from .plots import plot_cell_contributions, plot_exceedance, plot_response_spectra
     from .scenario import Scenario
     from .site import read_site
@@ -397,6 +398,16 @@ def _longterm(args: argparse.Namespace) -> int:
         check_file_target(figure)
     store = check_folder_target(args.store) if args.store is not None else None
     scenario = Scenario.from_toml(args.scenario)
+    analysis = args.analysis
+    if analysis == "auto":
+        analysis = "time-domain" if nonlinear_places(scenario) else "spectral"
+    if analysis == "time-domain" and args.method is not None:
+        why = " (the model is nonlinear)" if args.analysis == "auto" else ""
+        raise VlfsError(
+            f"--method {args.method} is the stress-range distribution of spectral cells; "
+            f"this long term's cells are time-domain{why}, whose fatigue counts the "
+            "records' cycles by rainflow (leave --method out)"
+        )
     site = read_site(args.site) if args.site is not None else None
     fatigue = _fatigue_detail(args, *_fatigue_source(args, scenario), required=False)
     client = _connect(args.scheduler) if args.scheduler else None
@@ -410,7 +421,7 @@ def _longterm(args: argparse.Namespace) -> int:
             threads=args.threads,
             client=client,
             store=store,
-            method=args.analysis,
+            method=analysis,
             seeds=args.seeds,
             duration=args.duration,
             hysteresis=args.hysteresis,

@@ -216,7 +216,8 @@ def longterm(
         Folder where each finished cell is kept, and taken from on a new run
         (:class:`CellStore`); locked while the run uses it.
     radiation : {"database", "kernel"}
-        As in :func:`vlfs.spectral.spectral`.
+        As in :func:`vlfs.spectral.spectral`, for spectral cells (time-domain cells
+        take the scenario's ``[solver] radiation``, and refuse ``"kernel"``).
     progress : callable, optional
         Called with the number of cells each time some are done.
     method : {"auto", "spectral", "time-domain"}
@@ -304,6 +305,11 @@ def longterm(
         raise InputError(
             f"law = {law!r} is the short-term law of spectral cells; the time domain "
             "fits a Gumbel law to each cell's record maxima (leave the law out)"
+        )
+    if method == "time-domain" and radiation != "database":
+        raise InputError(
+            f"radiation = {radiation!r} is the radiation of spectral cells; time-domain "
+            "cells take the scenario's [solver] radiation (leave radiation out)"
         )
     if hysteresis != 0.0 and (fatigue is None or method == "spectral"):
         raise InputError(
