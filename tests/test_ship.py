@@ -229,9 +229,16 @@ def test_vlfs_run_prints_each_ships_collision(tmp_path, capsys):
     printed = capsys.readouterr().out
     rows = [line.split() for line in printed.splitlines() if "bulk" in line]
     assert [row[0] for row in rows] == ["0.0", "75.0"]
-    for row in rows:
-        peak, contact = float(row[3]), row[4].split("-")
-        assert peak == pytest.approx(89.8, abs=1e-3) and 49.0 < float(contact[0]) < 51.0
+    import xarray as xr
+
+    with xr.open_dataset(tmp_path / "ship.nc", engine="h5netcdf") as data:
+        for row, heading in zip(rows, data.heading.values, strict=True):
+            one = data.sel(heading=heading).isel(ship=0)
+            peak, contact = float(row[3]), row[4].split("-")
+            assert peak == pytest.approx(89.8, abs=1e-3) and 49.0 < float(contact[0]) < 51.0
+            # it separates: the contact's end and the impulse are the results' own
+            assert float(contact[1]) == pytest.approx(float(one.ship_contact_end), abs=0.005)
+            assert float(row[5]) == pytest.approx(float(one.ship_impulse) / 1e6, abs=0.05)
 
 
 def test_in_calm_water_the_ships_energy_is_its_bows_and_the_structures(ship_scenario):

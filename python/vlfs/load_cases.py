@@ -101,8 +101,10 @@ def summary_table(data: xr.Dataset) -> str:
 
 
 def ship_table(data: xr.Dataset) -> str:
-    """Each ``[[ship]]``'s collision by heading: its peak force (MN), the time its bow
-    touches (s), the impulse it gives (MN s), the energy its bow's crushing absorbs
+    """Each ``[[ship]]``'s collision by heading, from its statistics
+    (:data:`vlfs.simulate.SHIP_STATISTICS`): its peak force (MN), the first and last
+    samples its bow carried force (s; "on" where it was still in contact at the
+    record's end), the impulse it gives (MN s), the energy its bow's crushing absorbs
     (MJ) and its speed along its course after (m/s); empty without ships."""
     if "ship_force" not in data:
         return ""
@@ -111,18 +113,16 @@ def ship_table(data: xr.Dataset) -> str:
         f"{'heading':>7} {'ship':>14} {'peak MN':>9} {'contact s':>15} {'impulse MN s':>13} "
         f"{'crushing MJ':>12} {'speed after m/s':>16}",
     ]
-    t = data.time.values
     for heading in data.heading.values:
         for ship in data.ship.values:
             one = data.sel(heading=heading, ship=ship)
-            force = one.ship_force.values
-            touching = t[force > 0.0]
-            contact = f"{touching[0]:.2f}-{touching[-1]:.2f}" if touching.size else "none"
-            impulse = np.sum(0.5 * (force[1:] + force[:-1]) * np.diff(t))
+            start, end = float(one.ship_contact_start), float(one.ship_contact_end)
+            contact = "none" if np.isnan(start) else f"{start:.2f}-{end:.2f}".replace("nan", "on")
             lines.append(
-                f"{heading:7.1f} {ship:>14} {force.max() / 1e6:9.3f} {contact:>15} "
-                f"{impulse / 1e6:13.1f} {float(one.ship_crushing_energy) / 1e6:12.1f} "
-                f"{float(one.ship_velocity[-1]):16.3f}"
+                f"{heading:7.1f} {ship:>14} {float(one.ship_peak_force) / 1e6:9.3f} "
+                f"{contact:>15} {float(one.ship_impulse) / 1e6:13.1f} "
+                f"{float(one.ship_crushing_energy) / 1e6:12.1f} "
+                f"{float(one.ship_final_velocity):16.3f}"
             )
     return "\n".join(lines)
 
