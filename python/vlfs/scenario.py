@@ -19,7 +19,7 @@ import dataclasses
 import functools
 import sys
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -984,30 +984,25 @@ class Scenario:
         names = [m.name for m in self.modules]
         if len(set(names)) != len(names):
             raise InputError(f"{src}: module names must be unique, got {names}")
-        for k, c in enumerate(self.connectors):
-            for p in c.between:
-                if p not in names:
-                    raise InputError(
-                        f"{where('connector', k, c).at('between')}: unknown module "
-                        f"{p!r}; modules are {names}"
-                    )
-        placed: list[tuple[str, int, MooringTable | ImpactTable | ShipTable | FenderTable]] = [
-            ("mooring", k, m) for k, m in enumerate(self.moorings)
+        # Each name of a module in another table: (table, index, entry, key, name).
+        references: list[tuple[str, int, Any, str, str | None]] = [
+            ("connector", k, c, "between", p)
+            for k, c in enumerate(self.connectors)
+            for p in c.between
         ]
-        placed += [("impact", k, i) for k, i in enumerate(self.impacts)]
-        placed += [("ship", k, i) for k, i in enumerate(self.ships)]
-        placed += [("fender", k, i) for k, i in enumerate(self.fenders)]
-        for table, k, entry in placed:
-            if entry.module not in names:
+        placed: list[tuple[str, Sequence[Any]]] = [
+            ("mooring", self.moorings),
+            ("impact", self.impacts),
+            ("ship", self.ships),
+            ("fender", self.fenders),
+        ]
+        references += [(t, k, e, "module", e.module) for t, es in placed for k, e in enumerate(es)]
+        references += [("fender", k, f, "against", f.against) for k, f in enumerate(self.fenders)]
+        for table, k, entry, field, module in references:
+            if module is not None and module not in names:
                 raise InputError(
-                    f"{where(table, k, entry).at('module')}: unknown module "
-                    f"{entry.module!r}; modules are {names}"
-                )
-        for k, fender in enumerate(self.fenders):
-            if fender.against is not None and fender.against not in names:
-                raise InputError(
-                    f"{where('fender', k, fender).at('against')}: unknown module "
-                    f"{fender.against!r}; modules are {names}"
+                    f"{where(table, k, entry).at(field)}: unknown module {module!r}; "
+                    f"modules are {names}"
                 )
         for k in range(len(self.ships)):
             self.ship_virtual_mass(k)  # reads a ship's database, refused with its key
