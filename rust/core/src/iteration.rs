@@ -388,25 +388,41 @@ mod tests {
         [mass, damping, stiffness, kernel]
     }
 
-    #[test]
-    fn newmarks_predictor_form_is_the_general_form_to_round_off() {
-        let [mass, damping, stiffness, kernel] = system_data();
-        let radiation = Radiation::Convolution {
+    /// The memory of a one-lag `kernel`.
+    fn one_lag(kernel: Vec<f64>) -> Radiation {
+        Radiation::Convolution {
             kernel: Kernel {
                 data: kernel,
                 lags: 1,
             },
             evaluation: MemoryEvaluation::Automatic,
             plan: PlanCache::default(),
-        };
-        let system = System {
-            n: 3,
-            mass: &mass,
-            damping: &damping,
-            stiffness: &stiffness,
-            radiation: &radiation,
+        }
+    }
+
+    /// The system of these square matrices at dt = 0.05 s.
+    fn system<'a>(
+        mass: &'a [f64],
+        damping: &'a [f64],
+        stiffness: &'a [f64],
+        radiation: &'a Radiation,
+    ) -> System<'a> {
+        let n = mass.len().isqrt();
+        System {
+            n,
+            mass,
+            damping,
+            stiffness,
+            radiation,
             dt: 0.05,
-        };
+        }
+    }
+
+    #[test]
+    fn newmarks_predictor_form_is_the_general_form_to_round_off() {
+        let [mass, damping, stiffness, kernel] = system_data();
+        let radiation = one_lag(kernel);
+        let system = system(&mass, &damping, &stiffness, &radiation);
         for scheme in [Scheme::newmark(0.25, 0.5), Scheme::newmark(1.0 / 6.0, 0.5)] {
             let scheme = scheme.unwrap().implicit().unwrap();
             let predictor = Iteration::new(&system, scheme).unwrap();
@@ -478,22 +494,8 @@ mod tests {
     fn a_chain_takes_the_residual_form_which_is_the_dense_one_to_round_off() {
         let n = 12;
         let [mass, damping, stiffness, kernel] = chain_data(n);
-        let radiation = Radiation::Convolution {
-            kernel: Kernel {
-                data: kernel,
-                lags: 1,
-            },
-            evaluation: MemoryEvaluation::Automatic,
-            plan: PlanCache::default(),
-        };
-        let system = System {
-            n,
-            mass: &mass,
-            damping: &damping,
-            stiffness: &stiffness,
-            radiation: &radiation,
-            dt: 0.05,
-        };
+        let radiation = one_lag(kernel);
+        let system = system(&mass, &damping, &stiffness, &radiation);
         let apply = |gain: &Gain, input: &[f64]| {
             let (mut input, mut a) = (input.to_vec(), vec![0.0; n]);
             crate::simd::widest(|_| gain.apply_across(single_mut(&mut input), single_mut(&mut a)));
@@ -563,22 +565,8 @@ mod tests {
         let stiffness: Vec<f64> = (0..144)
             .map(|k| if k % 13 == 0 { 20.0 } else { 0.1 })
             .collect();
-        let radiation = Radiation::Convolution {
-            kernel: Kernel {
-                data: kernel,
-                lags: 1,
-            },
-            evaluation: MemoryEvaluation::Automatic,
-            plan: PlanCache::default(),
-        };
-        let system = System {
-            n: 12,
-            mass: &mass,
-            damping: &damping,
-            stiffness: &stiffness,
-            radiation: &radiation,
-            dt: 0.05,
-        };
+        let radiation = one_lag(kernel);
+        let system = system(&mass, &damping, &stiffness, &radiation);
         let scheme = Scheme::newmark(0.25, 0.5).unwrap().implicit().unwrap();
         let iteration = Iteration::new(&system, scheme).unwrap();
         assert!(matches!(iteration.gain, Gain::Dense(_)));
