@@ -1,8 +1,10 @@
 //! A matrix kept as its nonzero columns per block of [`LANES`] rows, for
 //! products with few nonzeros a row: a connector load reads the 12 DOF of the
-//! two modules it joins, and the output matrices of a chain of modules are
-//! mostly zeros. [`SparseLanes::add_product_across`] takes `W` vectors at
-//! once, lanes across the vectors (a lock-step seed group's states).
+//! two modules it joins, the output matrices of a chain of modules are
+//! mostly zeros, and so are its stiffness and damping in the implicit step's
+//! residual ([`crate::iteration::Gain`]).
+//! [`SparseLanes::add_product_across`] takes `W` vectors at once, lanes across
+//! the vectors (a lock-step seed group's states).
 
 use crate::simd::{Aligned, LANES, Lanes, Width};
 
