@@ -241,6 +241,28 @@ def test_vlfs_run_prints_each_ships_collision(tmp_path, capsys):
             assert float(row[5]) == pytest.approx(float(one.ship_impulse) / 1e6, abs=0.05)
 
 
+def test_the_ship_table_says_a_contact_never_made_or_still_on():
+    import xarray as xr
+    from vlfs.load_cases import ship_table
+
+    statistics = {
+        "ship_peak_force": [0.0, 5e6],
+        "ship_impulse": [0.0, 2e6],
+        "ship_crushing_energy": [0.0, 1e6],
+        "ship_final_velocity": [3.0, 0.5],
+        "ship_contact_start": [np.nan, 12.5],
+        "ship_contact_end": [np.nan, np.nan],
+    }
+    data = xr.Dataset(
+        {name: (("heading", "ship"), [values]) for name, values in statistics.items()}
+        | {"ship_force": (("time", "heading", "ship"), np.zeros((3, 1, 2)))},
+        coords={"heading": [0.0], "ship": ["tug", "barge"]},
+    )
+    rows = {line.split()[1]: line.split() for line in ship_table(data).splitlines()[2:]}
+    assert rows["tug"][3] == "none" and rows["barge"][3] == "12.50-on"
+    assert float(rows["barge"][4]) == 2.0 and float(rows["barge"][6]) == 0.5
+
+
 def test_in_calm_water_the_ships_energy_is_its_bows_and_the_structures(ship_scenario):
     # Initial kinetic energy = crushing + the ship's kinetic energy after + the
     # structure's kinetic and potential energy after + what its radiation memory

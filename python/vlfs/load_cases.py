@@ -117,7 +117,8 @@ def ship_table(data: xr.Dataset) -> str:
         for ship in data.ship.values:
             one = data.sel(heading=heading, ship=ship)
             start, end = float(one.ship_contact_start), float(one.ship_contact_end)
-            contact = "none" if np.isnan(start) else f"{start:.2f}-{end:.2f}".replace("nan", "on")
+            until = "on" if np.isnan(end) else f"{end:.2f}"
+            contact = "none" if np.isnan(start) else f"{start:.2f}-{until}"
             lines.append(
                 f"{heading:7.1f} {ship:>14} {float(one.ship_peak_force) / 1e6:9.3f} "
                 f"{contact:>15} {float(one.ship_impulse) / 1e6:13.1f} "
