@@ -213,6 +213,8 @@ def test_bad_time_domain_arguments_are_refused(chain):
         longterm(chain, site, method="time-domain", law="rice")
     with pytest.raises(InputError, match="radiation = 'kernel' is the radiation of spectral"):
         longterm(chain, site, method="time-domain", radiation="kernel")
+    with pytest.raises(InputError, match=r"radiation must be one of \('database', 'kernel'\)"):
+        longterm(chain, site, method="time-domain", radiation="wamit")
 
 
 def test_the_command_runs_time_domain_cells_and_writes_their_figures(tmp_path):

@@ -24,6 +24,11 @@ def _interpolate(omega_table: np.ndarray, values: np.ndarray, omega: np.ndarray)
     return out.reshape((len(omega),) + values.shape[1:])
 
 
+#: The ways of taking the radiation in the frequency domain: the database's added
+#: mass and damping, or those of the kernel the time domain convolves.
+RADIATIONS = ("database", "kernel")
+
+
 def rao(scenario: Scenario, omega: np.ndarray, *, radiation: str = "database") -> xr.Dataset:
     """Motion and connector-force RAOs of a single-heading scenario.
 
@@ -116,7 +121,7 @@ def transfer_functions(
         )
         added = structure.added_mass_inf() + shift
     else:
-        raise InputError(f'radiation must be "database" or "kernel", got {radiation!r}')
+        raise InputError(f"radiation must be one of {RADIATIONS}, got {radiation!r}")
     mass, stiffness, damping = structure.rigid_mass(), structure.restoring(), structure.damping()
     force = np.stack([structure.excitation(omega, float(h)) for h in headings], axis=-1)
     d, e = structure.connector_output()

@@ -101,6 +101,7 @@ from .fatigue import (
     spectral_damage,
     spectral_range_moment,
 )
+from .frequency import RADIATIONS
 from .longterm_time import CELL_DIMENSIONS as TIME_CELL_DIMENSIONS
 from .longterm_time import (
     check_time_domain,
@@ -274,7 +275,8 @@ def longterm(
         where a cell's file goes; an unknown
         ``method``; ``method="spectral"`` of a model that is not linear (naming
         where, and saying to use the time domain); bad ``seeds`` or ``duration``; a
-        ``hysteresis`` other than 0 without fatigue or with spectral cells.
+        ``hysteresis`` other than 0 without fatigue or with spectral cells; an
+        unknown ``radiation``, or ``"kernel"`` given to time-domain cells.
     """
     if site is None:
         site = scenario.site
@@ -306,6 +308,8 @@ def longterm(
             f"law = {law!r} is the short-term law of spectral cells; the time domain "
             "fits a Gumbel law to each cell's record maxima (leave the law out)"
         )
+    if radiation not in RADIATIONS:
+        raise InputError(f"radiation must be one of {RADIATIONS}, got {radiation!r}")
     if method == "time-domain" and radiation != "database":
         raise InputError(
             f"radiation = {radiation!r} is the radiation of spectral cells; time-domain "

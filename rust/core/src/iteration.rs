@@ -266,8 +266,8 @@ impl Gain {
 /// what the gain multiplies besides the forces. With `alpha_m = alpha_f = 0`,
 /// Newmark's predictors `x~ = x + dt v + dt^2 (1/2 - beta) a` and
 /// `v~ = v + dt (1 - gamma) a`: then `S a_{n+1} = forces - C x~ - B_e v~`
-/// (the gain `n x 3n`), `x_{n+1} = x~ + beta dt^2 a_{n+1}` and
-/// `v_{n+1} = v~ + gamma dt a_{n+1}`. Otherwise `[x; v; a]` itself (`n x 4n`).
+/// (`[x~; v~]` the known terms of the [`Gain`]), `x_{n+1} = x~ + beta dt^2 a_{n+1}`
+/// and `v_{n+1} = v~ + gamma dt a_{n+1}`. Otherwise `[x; v; a]` itself.
 /// Elementwise over slices of `m` values: a run's DOFs, or a lock-step
 /// group's lanes end to end ([`crate::simd::flat`]), in the same order.
 #[derive(Debug, Clone, Copy)]

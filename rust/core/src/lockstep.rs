@@ -87,7 +87,8 @@ where
     /// `[x; v; a]`: displacement, velocity and acceleration at the current step.
     state: Vec<Lanes<W>>,
     /// The gain's input: the next step's force terms, then
-    /// [`crate::iteration::Update::gain_input`].
+    /// [`crate::iteration::Update::gain_input`] (the residual gain leaves
+    /// `f - K y` in place of the force terms).
     input: Vec<Lanes<W>>,
     memory: Option<GroupMemory<W>>,
     /// Memory force `R_n` and external force `F_n` at the current step.

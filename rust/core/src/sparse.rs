@@ -114,10 +114,11 @@ impl SparseLanes {
 impl SparseLanes {
     /// `y[i] += sum_k A_ik x[k]` lane by lane (`x` of `cols`, `y` of `rows`
     /// entries), each row adding its nonzero terms in column order, four rows
-    /// at a time: lane `l` is bitwise [`SparseLanes::add_product`] of the
-    /// `l`-th lanes (the extra zero terms of both change no sum that does not
-    /// start at -0; round to nearest never gives -0 otherwise). Call it inside
-    /// [`crate::simd::widest`].
+    /// at a time, the same operations in the same order whatever `W`. Lane `l`
+    /// is bitwise [`SparseLanes::add_product`] of the `l`-th lanes but for the
+    /// sign of a zero sum: the zero terms each adds for the other rows can turn
+    /// a sum that is -0 (a -0 start, or a negative product's underflow) into
+    /// +0. Call it inside [`crate::simd::widest`].
     #[inline(always)]
     pub(crate) fn add_product_across<const W: usize>(&self, x: &[Lanes<W>], y: &mut [Lanes<W>])
     where
