@@ -339,7 +339,6 @@ mod tests {
         300.0, -100.0, 0.0, 0.0, -100.0, 250.0, -150.0, 0.0, 0.0, -150.0, 450.0, -100.0, 0.0, 0.0,
         -100.0, 100.0,
     ];
-    const SQUARE: [usize; 2] = [N, N];
 
     /// Identical modules' kernels (two families' members) of `lags` samples at `dt`.
     fn kernel(lags: usize, dt: f64) -> Vec<f64> {
@@ -454,11 +453,28 @@ mod tests {
         springs: &[Spring],
         scheme: Scheme,
     ) -> Model {
+        let matrices = [MASS.to_vec(), STIFFNESS.to_vec()];
+        model_with(&matrices, None, dt, radiation, springs, scheme)
+    }
+
+    /// A model of `[mass, stiffness]` (square, row-major) and `damping`
+    /// stepped at `dt` (s) with `radiation`, `springs` and `scheme`, without
+    /// outputs.
+    fn model_with(
+        [mass, stiffness]: &[Vec<f64>; 2],
+        damping: Option<&[f64]>,
+        dt: f64,
+        radiation: RadiationInputs<'_>,
+        springs: &[Spring],
+        scheme: Scheme,
+    ) -> Model {
+        let n = mass.len().isqrt();
+        let square = [n, n];
         let inputs = ModelInputs {
-            mass: ArrayView::new(&MASS, &SQUARE),
-            stiffness: ArrayView::new(&STIFFNESS, &SQUARE),
+            mass: ArrayView::new(mass, &square),
+            stiffness: ArrayView::new(stiffness, &square),
             dt,
-            damping: None,
+            damping: damping.map(|d| ArrayView::new(d, &square)),
             radiation,
             output_displacement: None,
             output_velocity: None,
@@ -587,6 +603,99 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The displacements of `seeds` (a lane each) of a model of `n` DOF in a
+    /// group of `W`, `[step][DOF][lane]`, from the seeds' starts and forces.
+    fn lanes_run<const W: usize>(shared: &Shared<'_>, seeds: [usize; W]) -> Vec<Vec<[f64; W]>>
+    where
+        Width<W>: Aligned,
+    {
+        let n = shared.model.n();
+        let lanes = |value: &dyn Fn(usize, usize) -> f64| -> Vec<Lanes<W>> {
+            (0..n)
+                .map(|i| Lanes::new(seeds.map(|s| value(s, i))))
+                .collect()
+        };
+        let (x0, v0) = (lanes(&|s, i| start(s, i)[0]), lanes(&|s, i| start(s, i)[1]));
+        let (mut group, _) = Group::new(shared, &x0, &v0, &lanes(&|s, i| force(0, s, i)));
+        let displacement = |group: &Group<W>| group.displacement().iter().map(|x| x.0).collect();
+        let mut run = vec![displacement(&group)];
+        for step in 1..300 {
+            let f = lanes(&|s, i| force(step, s, i));
+            assert_eq!(crate::simd::widest(|_| group.step(&f)), [true; W]);
+            run.push(displacement(&group));
+        }
+        run
+    }
+
+    #[test]
+    fn a_sparse_chains_residual_gain_keeps_a_seed_bitwise_in_any_lane_and_alone() {
+        // Eight 2-DOF modules in a chain: the stiffness and damping join
+        // neighbours only, so the step takes the residual gain, whose `f - K y`
+        // replaces the force terms of the gain's input.
+        const M: usize = 16;
+        let (dt, lags) = (0.05, 40);
+        let (mut mass, mut stiffness, mut damping) =
+            (vec![0.0; M * M], vec![0.0; M * M], vec![0.0; M * M]);
+        for i in 0..M {
+            mass[i * M + i] = 2.0 - (i % 2) as f64;
+            if i % 2 == 0 {
+                (mass[i * M + i + 1], mass[(i + 1) * M + i]) = (0.1, 0.1);
+            }
+            stiffness[i * M + i] = 300.0 + 10.0 * i as f64;
+            if i + 1 < M {
+                (stiffness[i * M + i + 1], stiffness[(i + 1) * M + i]) = (-100.0, -100.0);
+            }
+            damping[i * M + i] = 0.5;
+        }
+        let decay = |k: usize| 3.0 * (-(k as f64) * dt).exp();
+        let kernel: Vec<f64> = (0..lags * M * M)
+            .map(|at| {
+                if (at % (M * M)).is_multiple_of(M + 1) {
+                    decay(at / (M * M))
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let kernel_shape = [lags, M, M];
+        let convolution = || RadiationInputs::Convolution {
+            kernel: ArrayView::new(&kernel, &kernel_shape),
+            evaluation: MemoryEvaluation::Automatic,
+        };
+        let newmark = Scheme::newmark(0.25, 0.5).unwrap();
+        let alpha = Scheme::generalized_alpha(0.8).unwrap();
+        for (scheme, radiation) in [
+            (newmark, convolution()),
+            (alpha, convolution()),
+            (newmark, RadiationInputs::None),
+        ] {
+            let context = format!("{scheme:?} {radiation:?}");
+            let matrices = [mass.clone(), stiffness.clone()];
+            let model = model_with(&matrices, Some(&damping), dt, radiation, &[], scheme);
+            let shared = Shared::new(&model, scheme.implicit().unwrap()).unwrap();
+            assert!(
+                matches!(
+                    shared.iteration.gain,
+                    crate::iteration::Gain::Residual { .. }
+                ),
+                "{context}"
+            );
+            crate::simd::assert_same_bits_on_every_path(&context, || {
+                let eight = lanes_run(&shared, [0, 1, 2, 3, 4, 5, 6, 7]);
+                for s in 0..GROUP {
+                    let alone = lanes_run(&shared, [s]);
+                    for (step, (eight, alone)) in eight.iter().zip(&alone).enumerate() {
+                        for (i, (eight, alone)) in eight.iter().zip(alone).enumerate() {
+                            let at = format!("{context} seed {s} step {step} DOF {i}");
+                            assert_eq!(eight[s].to_bits(), alone[0].to_bits(), "{at}");
+                        }
+                    }
+                }
+                eight.iter().flatten().flatten().copied().collect()
+            });
         }
     }
 
