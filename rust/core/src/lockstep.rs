@@ -6,8 +6,9 @@
 //! A step is the memory's history ([`GroupMemory`]: the state-space modes or
 //! the convolution, their coefficients read once for the group), the
 //! [`Iteration`]'s gain ([`crate::iteration::Gain`]) applied to the group's
-//! forces and states, and the scheme's update. The gain, output and state-space coefficients
-//! and the convolution's spectra are read once a step for the whole group,
+//! forces and states, and the scheme's update. The gain, output and
+//! state-space coefficients and the convolution's spectra are read once a
+//! step for the whole group,
 //! and each lane does its run's arithmetic alone, in a fixed order, with no
 //! sum across lanes: a run's result is bitwise the same whatever the width of
 //! its group, its lane, the other runs, the batch or the threads. A run whose
@@ -404,19 +405,33 @@ mod tests {
     where
         Width<W>: Aligned,
     {
+        let shared = Shared::new(model, model.scheme().implicit().unwrap()).unwrap();
+        let run = lanes_run(&shared, seeds);
+        run.iter()
+            .map(|states| {
+                std::array::from_fn(|l| states.each_ref().map(|x| std::array::from_fn(|i| x[i][l])))
+            })
+            .collect()
+    }
+
+    /// The displacements and velocities of `seeds` (a lane each) in a group
+    /// of `W` of `shared`'s model, `[step][x, v][DOF][lane]`, [`STEPS`] steps
+    /// from the seeds' starts under their forces.
+    fn lanes_run<const W: usize>(shared: &Shared<'_>, seeds: [usize; W]) -> Vec<[Vec<[f64; W]>; 2]>
+    where
+        Width<W>: Aligned,
+    {
+        let n = shared.model.n();
         let lanes = |value: &dyn Fn(usize, usize) -> f64| -> Vec<Lanes<W>> {
-            (0..N)
+            (0..n)
                 .map(|i| Lanes::new(seeds.map(|s| value(s, i))))
                 .collect()
         };
-        let shared = Shared::new(model, model.scheme().implicit().unwrap()).unwrap();
         let (x0, v0) = (lanes(&|s, i| start(s, i)[0]), lanes(&|s, i| start(s, i)[1]));
-        let (mut group, finite) = Group::new(&shared, &x0, &v0, &lanes(&|s, i| force(0, s, i)));
+        let (mut group, finite) = Group::new(shared, &x0, &v0, &lanes(&|s, i| force(0, s, i)));
         assert_eq!(finite, [true; W]);
         let states = |group: &Group<W>| {
-            std::array::from_fn(|l| {
-                [group.displacement(), group.velocity()].map(|x| std::array::from_fn(|i| x[i].0[l]))
-            })
+            [group.displacement(), group.velocity()].map(|x| x.iter().map(|x| x.0).collect())
         };
         let mut run = vec![states(&group)];
         for step in 1..STEPS {
@@ -606,30 +621,6 @@ mod tests {
         }
     }
 
-    /// The displacements of `seeds` (a lane each) of a model of `n` DOF in a
-    /// group of `W`, `[step][DOF][lane]`, from the seeds' starts and forces.
-    fn lanes_run<const W: usize>(shared: &Shared<'_>, seeds: [usize; W]) -> Vec<Vec<[f64; W]>>
-    where
-        Width<W>: Aligned,
-    {
-        let n = shared.model.n();
-        let lanes = |value: &dyn Fn(usize, usize) -> f64| -> Vec<Lanes<W>> {
-            (0..n)
-                .map(|i| Lanes::new(seeds.map(|s| value(s, i))))
-                .collect()
-        };
-        let (x0, v0) = (lanes(&|s, i| start(s, i)[0]), lanes(&|s, i| start(s, i)[1]));
-        let (mut group, _) = Group::new(shared, &x0, &v0, &lanes(&|s, i| force(0, s, i)));
-        let displacement = |group: &Group<W>| group.displacement().iter().map(|x| x.0).collect();
-        let mut run = vec![displacement(&group)];
-        for step in 1..300 {
-            let f = lanes(&|s, i| force(step, s, i));
-            assert_eq!(crate::simd::widest(|_| group.step(&f)), [true; W]);
-            run.push(displacement(&group));
-        }
-        run
-    }
-
     #[test]
     fn a_sparse_chains_residual_gain_keeps_a_seed_bitwise_in_any_lane_and_alone() {
         // Eight 2-DOF modules in a chain: the stiffness and damping join
@@ -667,13 +658,13 @@ mod tests {
         };
         let newmark = Scheme::newmark(0.25, 0.5).unwrap();
         let alpha = Scheme::generalized_alpha(0.8).unwrap();
+        let matrices = [mass, stiffness];
         for (scheme, radiation) in [
             (newmark, convolution()),
             (alpha, convolution()),
             (newmark, RadiationInputs::None),
         ] {
             let context = format!("{scheme:?} {radiation:?}");
-            let matrices = [mass.clone(), stiffness.clone()];
             let model = model_with(&matrices, Some(&damping), dt, radiation, &[], scheme);
             let shared = Shared::new(&model, scheme.implicit().unwrap()).unwrap();
             assert!(
@@ -688,13 +679,20 @@ mod tests {
                 for s in 0..GROUP {
                     let alone = lanes_run(&shared, [s]);
                     for (step, (eight, alone)) in eight.iter().zip(&alone).enumerate() {
-                        for (i, (eight, alone)) in eight.iter().zip(alone).enumerate() {
-                            let at = format!("{context} seed {s} step {step} DOF {i}");
+                        let pairs = eight.iter().flatten().zip(alone.iter().flatten());
+                        for (k, (eight, alone)) in pairs.enumerate() {
+                            let at = format!("{context} seed {s} step {step} x, v entry {k}");
                             assert_eq!(eight[s].to_bits(), alone[0].to_bits(), "{at}");
                         }
                     }
                 }
-                eight.iter().flatten().flatten().copied().collect()
+                eight
+                    .iter()
+                    .flatten()
+                    .flatten()
+                    .flatten()
+                    .copied()
+                    .collect()
             });
         }
     }
